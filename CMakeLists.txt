@@ -1,0 +1,50 @@
+# SPDX-License-Identifier: Apache-2.0
+cmake_minimum_required(VERSION 3.23)  # FILE_SET HEADERS
+project(acttok VERSION 0.1.0 DESCRIPTION "Header-only C++20 robot action tokenizers" LANGUAGES CXX)
+
+option(ACTTOK_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
+option(ACTTOK_BUILD_BENCHMARKS "Build the Google Benchmark suite" ${PROJECT_IS_TOP_LEVEL})
+option(ACTTOK_BUILD_EXAMPLES "Build the examples and the acttok tool" ${PROJECT_IS_TOP_LEVEL})
+option(ACTTOK_INSTALL "Generate install rules" ${PROJECT_IS_TOP_LEVEL})
+
+if(NOT TARGET Eigen3::Eigen)
+  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+endif()
+if(NOT TARGET nlohmann_json::nlohmann_json)
+  find_package(nlohmann_json 3.10 REQUIRED)
+endif()
+
+file(GLOB_RECURSE ACTTOK_HEADERS CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/include/acttok/*.hpp")
+add_library(acttok INTERFACE)
+add_library(acttok::acttok ALIAS acttok)
+target_sources(acttok INTERFACE FILE_SET HEADERS BASE_DIRS include FILES ${ACTTOK_HEADERS})
+target_compile_features(acttok INTERFACE cxx_std_20)
+target_link_libraries(acttok INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+if(ACTTOK_INSTALL)
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  set(ACTTOK_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/acttok)
+  install(TARGETS acttok EXPORT acttokTargets FILE_SET HEADERS)
+  install(EXPORT acttokTargets NAMESPACE acttok:: DESTINATION ${ACTTOK_CMAKE_DIR})
+  configure_package_config_file(cmake/acttokConfig.cmake.in ${PROJECT_BINARY_DIR}/acttokConfig.cmake
+                                INSTALL_DESTINATION ${ACTTOK_CMAKE_DIR})
+  write_basic_package_version_file(${PROJECT_BINARY_DIR}/acttokConfigVersion.cmake
+                                   COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
+  install(FILES ${PROJECT_BINARY_DIR}/acttokConfig.cmake ${PROJECT_BINARY_DIR}/acttokConfigVersion.cmake
+          DESTINATION ${ACTTOK_CMAKE_DIR})
+endif()
+
+if(ACTTOK_BUILD_TESTS OR ACTTOK_BUILD_BENCHMARKS OR ACTTOK_BUILD_EXAMPLES)
+  include(cmake/acttok_warnings.cmake)
+endif()
+if(ACTTOK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(ACTTOK_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+if(ACTTOK_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()

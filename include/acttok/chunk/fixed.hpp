@@ -1,0 +1,76 @@
+// SPDX-License-Identifier: Apache-2.0
+// acttok: fixed-length chunks with a stride (FAST, binning, VQ, Fourier).
+#pragma once
+
+#include "acttok/chunk/concepts.hpp"
+#include "acttok/core/error.hpp"
+
+#include <vector>
+
+namespace acttok {
+
+/// Windows of `horizon` rows starting every `stride` rows. Every row of an episode is covered and at most one
+/// window is padded: windows start at 0, s, 2s, … and stop after the first one that reaches the episode's end;
+/// its rows past the end repeat the last action. An episode shorter than H gives one padded window.
+class fixed_chunker {
+ public:
+  static constexpr std::string_view kind = "fixed";
+
+  /// @throws invalid_input unless horizon >= 1 and stride >= 1
+  explicit fixed_chunker(index horizon = 10, index stride = 1) : horizon_(horizon), stride_(stride) {
+    if (horizon < 1) detail::raise<invalid_input>("fixed_chunker: horizon is ", horizon, ", expected at least 1");
+    if (stride < 1) detail::raise<invalid_input>("fixed_chunker: stride is ", stride, ", expected at least 1");
+  }
+
+  template <class F>
+  [[nodiscard]] std::vector<window> windows(const matrix_d& episode, const F& /*complexity*/) const {
+    return windows(episode.rows());
+  }
+  /// Windows of an episode of n steps. @throws invalid_input if n < 1
+  [[nodiscard]] std::vector<window> windows(index n) const {
+    if (n < 1) detail::raise<invalid_input>("fixed_chunker::windows: episode has ", n, " steps, expected at least 1");
+    std::vector<window> out;
+    out.reserve(static_cast<std::size_t>((n + stride_ - 1) / stride_));
+    for (index start = 0; start < n; start += stride_) {
+      out.push_back({start, horizon_});
+      if (start + horizon_ >= n) break;  // this window reaches the end: the episode is covered
+    }
+    return out;
+  }
+
+  [[nodiscard]] index max_length() const noexcept { return horizon_; }
+  [[nodiscard]] index horizon() const noexcept { return horizon_; }
+  [[nodiscard]] index stride() const noexcept { return stride_; }
+
+  [[nodiscard]] json to_json() const { return {{"kind", kind}, {"horizon", horizon_}, {"stride", stride_}}; }
+  [[nodiscard]] static fixed_chunker from_json(const json& j) {
+    const auto h = detail::get_field<index>(j, "fixed_chunker::from_json", "horizon");
+    const auto s = detail::get_field<index>(j, "fixed_chunker::from_json", "stride");
+    if (h < 1 || s < 1)
+      detail::raise<format_error>("fixed_chunker::from_json: horizon ", h, " and stride ", s, " must be at least 1");
+    return fixed_chunker(h, s);
+  }
+
+ private:
+  index horizon_ = 10;
+  index stride_ = 1;
+};
+
+static_assert(Chunker<fixed_chunker>);
+
+/// Rows [w.start, w.start + w.length) of `episode`; rows past its end repeat the last action (FAST/Stable-FAST
+/// padding). @throws invalid_input if the episode is empty or the window starts outside it
+template <Real S>
+[[nodiscard]] matrix<S> extract_window(const Eigen::Ref<const matrix<S>>& episode, window w) {
+  const index n = episode.rows();
+  if (n < 1 || w.start < 0 || w.start >= n || w.length < 1)
+    detail::raise<invalid_input>("extract_window: window [", w.start, ", +", w.length, ") does not start inside an ",
+                                 "episode of ", n, " steps");
+  matrix<S> out(w.length, episode.cols());
+  const index real = std::min(w.length, n - w.start);
+  out.topRows(real) = episode.middleRows(w.start, real);
+  for (index r = real; r < w.length; ++r) out.row(r) = episode.row(n - 1);
+  return out;
+}
+
+}  // namespace acttok

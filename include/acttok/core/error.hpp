@@ -1,0 +1,61 @@
+// SPDX-License-Identifier: Apache-2.0
+// acttok: the exception hierarchy and the cold, out-of-line raise helper.
+#pragma once
+
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace acttok {
+
+/// Base of every exception acttok throws.
+class error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The caller broke a precondition: non-finite actions, wrong dimensions, empty data, out-of-alphabet symbols.
+class invalid_input : public error {
+ public:
+  using error::error;
+};
+
+/// A code (token ids, reals) cannot become actions: unknown ids, wrong lengths, invalid UTF-8.
+class decode_error : public error {
+ public:
+  using error::error;
+};
+
+/// A file or serialized tokenizer is malformed, truncated, of another version, or of another paradigm.
+class format_error : public error {
+ public:
+  using error::error;
+};
+
+namespace detail {
+
+/// Concatenates `parts` with operator<< (numbers at full precision).
+template <class... Parts>
+[[nodiscard]] std::string concat(const Parts&... parts) {
+  std::ostringstream out;
+  out.precision(17);
+  (out << ... << parts);
+  return out.str();
+}
+
+/// Throws `E` with the concatenated message. Cold and out of line so checks cost a branch in hot loops.
+template <class E, class... Parts>
+[[noreturn, gnu::cold, gnu::noinline]] void raise(const Parts&... parts) {
+  throw E(concat(parts...));
+}
+
+}  // namespace detail
+
+/// Internal invariants only (never caller or model data); overridable like nlohmann's JSON_ASSERT.
+#ifndef ACTTOK_ASSERT
+#include <cassert>
+#define ACTTOK_ASSERT(x) assert(x)
+#endif
+
+}  // namespace acttok

@@ -1,0 +1,74 @@
+// SPDX-License-Identifier: Apache-2.0
+// acttok: shared pieces of the per-dimension affine normalizers (fit checks, JSON vectors, apply).
+#pragma once
+
+#include "acttok/core/error.hpp"
+#include "acttok/core/serialize.hpp"
+#include "acttok/core/types.hpp"
+
+#include <cmath>
+#include <string_view>
+#include <vector>
+
+namespace acttok::detail {
+
+/// Checks a dataset before fitting: non-empty, every episode non-empty with the same D, all values finite.
+/// @returns D
+inline index check_dataset(const dataset<double>& data, std::string_view where) {
+  if (data.empty()) raise<invalid_input>(where, ": the dataset has no episodes, expected at least 1");
+  const index d = data.front().cols();
+  for (std::size_t e = 0; e < data.size(); ++e) {
+    const auto& ep = data[e];
+    if (ep.rows() == 0) raise<invalid_input>(where, ": episode ", e, " has 0 steps, expected at least 1");
+    if (ep.cols() != d || d == 0)
+      raise<invalid_input>(where, ": episode ", e, " has ", ep.cols(), " dimensions, expected ", d,
+                           " (the first episode's, at least 1)");
+    for (index r = 0; r < ep.rows(); ++r)
+      for (index c = 0; c < d; ++c)
+        if (!std::isfinite(ep(r, c)))
+          raise<invalid_input>(where, ": episode ", e, " step ", r, " dim ", c, " is ", ep(r, c),
+                               ", expected a finite value");
+  }
+  return d;
+}
+
+/// Reads a JSON array of doubles of length `n` (or any length when n < 0).
+inline std::vector<double> get_vector(const json& j, std::string_view where, std::string_view field, index n) {
+  auto v = get_field<std::vector<double>>(j, where, field);
+  if (n >= 0 && static_cast<index>(v.size()) != n)
+    raise<format_error>(where, ": field '", field, "' has ", v.size(), " entries, expected ", n);
+  for (double x : v)
+    if (!std::isfinite(x)) raise<format_error>(where, ": field '", field, "' holds ", x, ", expected finite values");
+  return v;
+}
+
+/// Checks that x has the fitted number of columns.
+template <class M>
+void check_dims(const M& x, index dims, std::string_view where) {
+  if (x.cols() != dims)
+    raise<invalid_input>(where, ": input has ", x.cols(), " dimensions, expected ", dims, " (fitted)");
+}
+
+/// y = (x - shift) * inv_scale per column, in the input's precision.
+template <Real S>
+matrix<S> affine_forward(const Eigen::Ref<const matrix<S>>& x, const std::vector<double>& shift,
+                         const std::vector<double>& inv_scale) {
+  matrix<S> y(x.rows(), x.cols());
+  for (index c = 0; c < x.cols(); ++c) {
+    const S s = static_cast<S>(shift[static_cast<std::size_t>(c)]);
+    const S k = static_cast<S>(inv_scale[static_cast<std::size_t>(c)]);
+    y.col(c) = (x.col(c).array() - s) * k;
+  }
+  return y;
+}
+
+/// x = y * scale + shift per column (double).
+inline matrix_d affine_inverse(const Eigen::Ref<const matrix_d>& y, const std::vector<double>& shift,
+                               const std::vector<double>& scale) {
+  matrix_d x(y.rows(), y.cols());
+  for (index c = 0; c < y.cols(); ++c)
+    x.col(c) = y.col(c).array() * scale[static_cast<std::size_t>(c)] + shift[static_cast<std::size_t>(c)];
+  return x;
+}
+
+}  // namespace acttok::detail

@@ -1,0 +1,364 @@
+// SPDX-License-Identifier: Apache-2.0
+// acttok: the one class template every paradigm is an alias of (normalizer → chunker → transform → quantizer → codec).
+#pragma once
+
+#include "acttok/chunk/concepts.hpp"
+#include "acttok/chunk/fixed.hpp"
+#include "acttok/codec/concepts.hpp"
+#include "acttok/core/checksum.hpp"
+#include "acttok/core/error.hpp"
+#include "acttok/core/file.hpp"
+#include "acttok/core/parallel.hpp"
+#include "acttok/core/result.hpp"
+#include "acttok/core/serialize.hpp"
+#include "acttok/core/types.hpp"
+#include "acttok/normalize/concepts.hpp"
+#include "acttok/quantize/concepts.hpp"
+#include "acttok/transform/concepts.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace acttok {
+
+/// How decode treats a code that does not give the expected chunk.
+enum class decode_mode {
+  strict,     ///< default: any problem is a decode_error (try_decode: a failure with the reason)
+  reference,  ///< the reference FAST: lenient codec decode, and a wrong length gives all-zero coefficients
+  relaxed,    ///< lerobot's relaxed decoding: lenient codec decode, coefficients truncated or zero-padded to H·D
+};
+
+/// Options of decode / try_decode.
+struct decode_options {
+  /// Expected chunk length H. strict: a code that does not give rows_for(H) coefficient rows fails; reference and
+  /// relaxed need it (default: the chunker's max_length()).
+  std::optional<index> horizon;
+  /// Output rows (any rate, amplitude-consistent for the DCT). Default: the length the code implies, else horizon,
+  /// else the chunker's max_length().
+  std::optional<index> render_length;
+  /// Action dimension D for a tokenizer that accepts any D (an imported Hugging Face FAST with action_dim null).
+  std::optional<index> dims;
+  decode_mode mode = decode_mode::strict;
+};
+
+/// Options of fit.
+struct fit_options {
+  unsigned threads = 0;  ///< 0: all hardware threads
+};
+
+namespace detail {
+template <class Q>
+concept counts_nonzero = requires(const Q q, const matrix_d& x) {
+  { q.template count_nonzero<double>(x) } -> std::convertible_to<index>;
+};
+}  // namespace detail
+
+/// A tokenizer composed of five policies, all values (stateless ones cost nothing):
+///   raw actions ─N─▶ normalized ─K─▶ chunks (H_i×D) ─T─▶ coefficients (R×D) ─Q─▶ symbols ─C─▶ code
+/// and back. Flattening between Q and C is row-major over [R, D] (FAST's order: all dimensions' frequency 0 first).
+/// Decoding a variable-length code infers H from the symbol count; a count that is not a multiple of D is a
+/// decode_error, never a silent reshape.
+/// @see DESIGN.md "One interface"; Pertsch et al. 2025 (FAST)
+template <Normalizer N, Chunker K, Transform T, Quantizer Q, Codec C>
+class tokenizer {
+  static_assert(std::same_as<typename Q::symbol_type, typename C::symbol_type>,
+                "tokenizer: the codec cannot take the quantizer's output (Q::symbol_type differs from "
+                "C::symbol_type). Pair continuous codecs (residual_vq, passthrough) with a continuous quantizer "
+                "(identity_quantizer, standardize) and discrete codecs (bpe, hf_bpe, direct) with a discrete one "
+                "(scale_round, uniform_bins).");
+
+ public:
+  using normalizer_type = N;
+  using chunker_type = K;
+  using transform_type = T;
+  using quantizer_type = Q;
+  using codec_type = C;
+  using symbol_type = typename C::symbol_type;
+  using code_value = typename C::code_type;  ///< token_id, or double for continuous codes
+  using code = std::vector<code_value>;
+
+  static constexpr int file_version = 1;
+
+  tokenizer() = default;
+  tokenizer(N normalizer, K chunker, T transform, Q quantizer, C codec)
+      : normalizer_(std::move(normalizer)), chunker_(std::move(chunker)), transform_(std::move(transform)),
+        quantizer_(std::move(quantizer)), codec_(std::move(codec)) {}
+
+  // ---- fitting ------------------------------------------------------------------------------------------------
+
+  /// Fits every fitted policy in pipeline order on raw episodes: the normalizer, the chunker's calibration, the
+  /// quantizer's range, the codec. Deterministic: the same data and options give the same tokenizer and file.
+  /// @throws invalid_input on an empty dataset, empty episodes, mismatched dimensions or non-finite values
+  void fit(const dataset<double>& data, const fit_options& opt = {}) {
+    dims_ = detail::check_dataset(data, "tokenizer::fit");
+    fitted_ = false;
+    if constexpr (requires { quantizer_.reset(); }) quantizer_.reset();
+    normalizer_.fit(data);
+    dataset<double> normalized(data.size());
+    detail::parallel_for(data.size(), opt.threads,
+                         [&](std::size_t i) { normalized[i] = normalizer_.normalize(data[i]); });
+    const auto measure = [this](const matrix_d& chunk) { return complexity(chunk); };
+    if constexpr (requires { chunker_.fit(normalized, measure); }) chunker_.fit(normalized, measure);
+
+    // Every (episode, window) pair, in episode order then window order.
+    std::vector<std::pair<std::size_t, window>> all;
+    for (std::size_t e = 0; e < normalized.size(); ++e)
+      for (const window w : chunker_.windows(normalized[e], measure)) all.emplace_back(e, w);
+    std::vector<matrix_d> coeffs(all.size());
+    detail::parallel_for(all.size(), opt.threads, [&](std::size_t j) {
+      coeffs[j] = transform_.forward(extract_window<double>(normalized[all[j].first], all[j].second));
+    });
+    normalized = {};
+    if constexpr (requires { quantizer_.fit(std::span<const matrix_d>(coeffs)); })
+      quantizer_.fit(std::span<const matrix_d>(coeffs));
+    std::vector<std::vector<symbol_type>> sequences(all.size());
+    detail::parallel_for(all.size(), opt.threads, [&](std::size_t j) {
+      const auto s = quantizer_.quantize(coeffs[j]);
+      sequences[j].assign(s.data(), s.data() + s.size());
+      coeffs[j] = {};
+    });
+    const codec_fit_context ctx{dims_, quantizer_.alphabet(), opt.threads};
+    if constexpr (requires { codec_.fit(sequences, ctx); }) codec_.fit(sequences, ctx);
+    fitted_ = true;
+  }
+
+  /// Marks a tokenizer assembled from already-fitted policies (e.g. an imported Hugging Face FAST) as ready.
+  /// `dims` = 0 accepts chunks of any D (decode then needs decode_options::dims).
+  void assume_fitted(index dims) {
+    if (dims < 0) detail::raise<invalid_input>("tokenizer::assume_fitted: dims is ", dims, ", expected >= 0");
+    dims_ = dims;
+    fitted_ = true;
+  }
+
+  // ---- chunking -----------------------------------------------------------------------------------------------
+
+  /// The windows the chunker cuts from a raw episode (complexity measured on the normalized episode).
+  [[nodiscard]] std::vector<window> windows(const Eigen::Ref<const matrix_d>& episode) const {
+    check_chunk(episode, "tokenizer::windows");
+    const matrix_d normalized = normalizer_.normalize(episode);
+    return chunker_.windows(normalized, [this](const matrix_d& c) { return complexity(c); });
+  }
+
+  /// The chunks of a raw episode (raw space, padded past the end by repeating the last action).
+  [[nodiscard]] std::vector<matrix_d> chunk(const Eigen::Ref<const matrix_d>& episode) const {
+    std::vector<matrix_d> out;
+    for (const window w : windows(episode)) out.push_back(extract_window<double>(episode, w));
+    return out;
+  }
+
+  /// Stable-FAST's complexity of a normalized chunk: the number of non-zero symbols after this tokenizer's own
+  /// transform and quantizer (one DCT in the code base).
+  [[nodiscard]] index complexity(const matrix_d& normalized_chunk) const {
+    const matrix_d c = transform_.forward(normalized_chunk);
+    if constexpr (detail::counts_nonzero<Q>) {
+      return quantizer_.template count_nonzero<double>(c);
+    } else {
+      const auto s = quantizer_.quantize(c);
+      return static_cast<index>((s.array() != symbol_type{}).count());
+    }
+  }
+
+  // ---- encoding -----------------------------------------------------------------------------------------------
+
+  /// Encodes one raw H×D chunk (any H >= 1) in its own precision.
+  /// @throws invalid_input if not fitted, on wrong D, no rows, non-finite values, or symbols the codec cannot take
+  [[nodiscard]] code encode(const Eigen::Ref<const matrix_f>& chunk) const { return encode_impl<float>(chunk); }
+  [[nodiscard]] code encode(const Eigen::Ref<const matrix_d>& chunk) const { return encode_impl<double>(chunk); }
+
+  /// Encodes many chunks on `threads` workers (0: all); results in input order.
+  [[nodiscard]] std::vector<code> encode_batch(std::span<const matrix_d> chunks, unsigned threads = 0) const {
+    std::vector<code> out(chunks.size());
+    detail::parallel_for(chunks.size(), threads, [&](std::size_t i) { out[i] = encode(chunks[i]); });
+    return out;
+  }
+
+  // ---- decoding -----------------------------------------------------------------------------------------------
+
+  /// Decodes a code into raw actions, or says why it cannot. Never throws on bad code (model output is untrusted);
+  /// throws invalid_input only for bad options (e.g. a render length the transform cannot produce).
+  [[nodiscard]] result<matrix_d> try_decode(std::span<const code_value> code, const decode_options& opt = {}) const {
+    if (!fitted_) return fail("tokenizer::decode: the tokenizer is not fitted (call fit or load first)");
+    const index d = opt.dims.value_or(dims_);
+    if (d < 1) return fail("tokenizer::decode: the action dimension is unknown; pass decode_options::dims");
+    if (opt.mode == decode_mode::strict) {
+      auto symbols = codec_.try_decode(code);
+      if (!symbols) return failure{symbols.reason()};
+      const auto& s = symbols.value();
+      const auto count = static_cast<index>(s.size());
+      if (count == 0 || count % d != 0)
+        return fail("tokenizer::decode: the code decodes to ", count, " symbols, expected a positive multiple of D = ",
+                    d, " (", code.size(), " code values)");
+      const index rows = count / d;
+      if (opt.horizon && rows != transform_.rows_for(*opt.horizon))
+        return fail("tokenizer::decode: the code decodes to ", rows, " coefficient rows (", count,
+                    " symbols), expected ", transform_.rows_for(*opt.horizon), " for horizon ", *opt.horizon);
+      const matrix_d coeffs =
+          quantizer_.dequantize(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d));
+      const index natural = transform_.natural_length(rows);
+      return render(coeffs, opt.render_length.value_or(natural > 0 ? natural : default_horizon(opt)));
+    }
+    // reference / relaxed: lenient codec decode, then force the expected shape.
+    const index h = default_horizon(opt);
+    const index rows = transform_.rows_for(h);
+    const auto want = static_cast<std::size_t>(rows * d);
+    auto symbols = lenient_decode(code);
+    matrix_d coeffs;
+    if (!symbols || (opt.mode == decode_mode::reference && symbols.value().size() != want)) {
+      coeffs = matrix_d::Zero(rows, d);  // the reference's zeros: any failure gives zero coefficients
+    } else {
+      auto s = std::move(symbols).value();
+      s.resize(want, symbol_type{});  // relaxed: truncate or zero-pad
+      coeffs = quantizer_.dequantize(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d));
+    }
+    return render(coeffs, opt.render_length.value_or(h));
+  }
+
+  /// try_decode, throwing decode_error with the reason.
+  [[nodiscard]] matrix_d decode(std::span<const code_value> code, const decode_options& opt = {}) const {
+    return try_decode(code, opt).value();
+  }
+
+  /// Decodes many codes on `threads` workers; throws the first decode_error (by position) if any code is bad.
+  [[nodiscard]] std::vector<matrix_d> decode_batch(std::span<const code> codes, const decode_options& opt = {},
+                                                   unsigned threads = 0) const {
+    std::vector<std::optional<result<matrix_d>>> tmp(codes.size());
+    detail::parallel_for(codes.size(), threads, [&](std::size_t i) { tmp[i].emplace(try_decode(codes[i], opt)); });
+    std::vector<matrix_d> out;
+    out.reserve(codes.size());
+    for (std::size_t i = 0; i < tmp.size(); ++i) {
+      if (!*tmp[i]) detail::raise<decode_error>("tokenizer::decode_batch: code ", i, ": ", tmp[i]->reason());
+      out.push_back(std::move(*tmp[i]).value());
+    }
+    return out;
+  }
+
+  // ---- state --------------------------------------------------------------------------------------------------
+
+  [[nodiscard]] bool fitted() const noexcept { return fitted_; }
+  /// Fitted action dimension D (0: any).
+  [[nodiscard]] index dims() const noexcept { return dims_; }
+  [[nodiscard]] const N& normalizer() const noexcept { return normalizer_; }
+  [[nodiscard]] const K& chunker() const noexcept { return chunker_; }
+  [[nodiscard]] const T& transform() const noexcept { return transform_; }
+  [[nodiscard]] const Q& quantizer() const noexcept { return quantizer_; }
+  [[nodiscard]] const C& codec() const noexcept { return codec_; }
+
+  /// Number of distinct token ids, for discrete codecs.
+  [[nodiscard]] std::int64_t vocab_size() const
+    requires DiscreteCodec<C>
+  {
+    return codec_.vocab_size();
+  }
+
+  // ---- files --------------------------------------------------------------------------------------------------
+
+  /// The whole tokenizer as self-describing JSON: format, version, checksum of the content, and each policy.
+  [[nodiscard]] json to_json() const {
+    json content = {{"dims", dims_},
+                    {"fitted", fitted_},
+                    {"normalizer", normalizer_.to_json()},
+                    {"chunker", chunker_.to_json()},
+                    {"transform", transform_.to_json()},
+                    {"quantizer", quantizer_.to_json()},
+                    {"codec", codec_.to_json()}};
+    const std::string text = content.dump();
+    return {{"format", "acttok"}, {"version", file_version}, {"checksum", detail::checksum_text(text)},
+            {"tokenizer", std::move(content)}};
+  }
+
+  /// Rebuilds a tokenizer from to_json(). @throws format_error on another format, version, paradigm, a checksum
+  /// mismatch (a damaged file), or any malformed field (named)
+  [[nodiscard]] static tokenizer from_json(const json& j) {
+    constexpr const char* where = "tokenizer::load";
+    const auto format = detail::get_field<std::string>(j, where, "format");
+    if (format != "acttok") detail::raise<format_error>(where, ": format is '", format, "', expected 'acttok'");
+    const auto version = detail::get_field<int>(j, where, "version");
+    if (version != file_version)
+      detail::raise<format_error>(where, ": version ", version, " is not supported (this build reads version ",
+                                  file_version, ")");
+    const auto& content = detail::get_field<const json&>(j, where, "tokenizer");
+    const auto checksum = detail::get_field<std::string>(j, where, "checksum");
+    if (checksum != detail::checksum_text(content.dump()))
+      detail::raise<format_error>(where, ": checksum mismatch (", checksum, " recorded, ",
+                                  detail::checksum_text(content.dump()), " computed): the file is damaged");
+    tokenizer t(N::from_json(detail::get_section(content, where, "normalizer", N::kind)),
+                K::from_json(detail::get_section(content, where, "chunker", K::kind)),
+                T::from_json(detail::get_section(content, where, "transform", T::kind)),
+                Q::from_json(detail::get_section(content, where, "quantizer", Q::kind)),
+                C::from_json(detail::get_section(content, where, "codec", C::kind)));
+    t.dims_ = detail::get_field<index>(content, where, "dims");
+    t.fitted_ = detail::get_field<bool>(content, where, "fitted");
+    if (t.dims_ < 0) detail::raise<format_error>(where, ": field 'dims' is ", t.dims_, ", expected >= 0");
+    return t;
+  }
+
+  /// Saves to `path` atomically (a crash never leaves a half-written file in place of a good one).
+  void save(const std::filesystem::path& path) const {
+    detail::write_file_atomically(path, to_json().dump(1) + "\n", "tokenizer::save");
+  }
+
+  /// Loads a file written by save(). @throws format_error naming the file and the problem
+  [[nodiscard]] static tokenizer load(const std::filesystem::path& path) {
+    const std::string text = detail::read_file(path, "tokenizer::load");
+    json j;
+    try {
+      j = json::parse(text);
+    } catch (const json::parse_error& e) {
+      detail::raise<format_error>("tokenizer::load: '", path.string(), "' is not valid JSON (", e.what(), ")");
+    }
+    try {
+      return from_json(j);
+    } catch (const format_error& e) {
+      detail::raise<format_error>(e.what(), " [file '", path.string(), "']");
+    }
+  }
+
+ private:
+  template <class M>
+  void check_chunk(const M& chunk, const char* where) const {
+    if (!fitted_) detail::raise<invalid_input>(where, ": the tokenizer is not fitted (call fit or load first)");
+    if (chunk.rows() < 1) detail::raise<invalid_input>(where, ": chunk has 0 rows, expected at least 1");
+    if (dims_ > 0 && chunk.cols() != dims_)
+      detail::raise<invalid_input>(where, ": chunk has ", chunk.cols(), " dimensions, expected ", dims_, " (fitted)");
+    for (index r = 0; r < chunk.rows(); ++r)
+      for (index c = 0; c < chunk.cols(); ++c)
+        if (!std::isfinite(chunk(r, c))) [[unlikely]]
+          detail::raise<invalid_input>(where, ": chunk row ", r, " dim ", c, " is ", chunk(r, c),
+                                       ", expected a finite value");
+  }
+
+  template <Real S>
+  [[nodiscard]] code encode_impl(const Eigen::Ref<const matrix<S>>& chunk) const {
+    check_chunk(chunk, "tokenizer::encode");
+    const auto symbols = quantizer_.quantize(transform_.forward(normalizer_.normalize(chunk)));
+    return codec_.encode(std::span<const symbol_type>(symbols.data(), static_cast<std::size_t>(symbols.size())));
+  }
+
+  [[nodiscard]] index default_horizon(const decode_options& opt) const {
+    return opt.horizon.value_or(chunker_.max_length());
+  }
+
+  [[nodiscard]] result<std::vector<symbol_type>> lenient_decode(std::span<const code_value> code) const {
+    if constexpr (requires { codec_.decode_reference(code); }) return codec_.decode_reference(code);
+    else return codec_.try_decode(code);
+  }
+
+  [[nodiscard]] matrix_d render(const matrix_d& coeffs, index length) const {
+    return normalizer_.denormalize(transform_.inverse(coeffs, length));
+  }
+
+  [[no_unique_address]] N normalizer_{};
+  [[no_unique_address]] K chunker_{};
+  [[no_unique_address]] T transform_{};
+  [[no_unique_address]] Q quantizer_{};
+  C codec_{};
+  index dims_ = 0;
+  bool fitted_ = false;
+};
+
+}  // namespace acttok

@@ -1,0 +1,53 @@
+# SPDX-License-Identifier: Apache-2.0
+find_package(doctest 2.4 REQUIRED)
+
+add_library(acttok_test_main OBJECT main.cpp)
+target_link_libraries(acttok_test_main PUBLIC acttok::acttok doctest::doctest)
+acttok_project_target(acttok_test_main)
+
+# One test executable per area directory (tests/<area>/*_test.cpp), so a broken area does not block the others.
+file(GLOB ACTTOK_TEST_AREAS LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(area IN LISTS ACTTOK_TEST_AREAS)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cpp)
+  if(NOT sources)
+    continue()
+  endif()
+  set(target acttok_test_${area})
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE acttok_test_main)
+  target_compile_definitions(${target} PRIVATE ACTTOK_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
+  acttok_project_target(${target})
+  add_test(NAME ${area} COMMAND ${target})
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+    add_subdirectory(${area})  # extra dependencies of one area (e.g. HDF5 for io)
+  endif()
+endforeach()
+
+# Compile-fail tests: each file must not compile, and the compiler must say why in words a user understands.
+# The first line of each file is `// expect: <regex>`.
+file(GLOB ACTTOK_COMPILE_FAIL CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/*.cpp)
+foreach(source IN LISTS ACTTOK_COMPILE_FAIL)
+  get_filename_component(name ${source} NAME_WE)
+  file(STRINGS ${source} expect_line LIMIT_COUNT 1 REGEX "^// expect: ")
+  string(REGEX REPLACE "^// expect: " "" expect "${expect_line}")
+  add_executable(compile_fail_${name} EXCLUDE_FROM_ALL ${source})
+  target_link_libraries(compile_fail_${name} PRIVATE acttok::acttok)
+  add_test(NAME compile_fail.${name}
+           COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target compile_fail_${name})
+  set_tests_properties(compile_fail.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${expect}")
+endforeach()
+
+# Consumer projects: add_subdirectory, and install + find_package, each configured and built from scratch.
+set(consumer_dir ${CMAKE_CURRENT_BINARY_DIR}/consumers)
+add_test(NAME consumer.subdirectory
+         COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumers/subdirectory
+                 -DBINARY=${consumer_dir}/subdirectory -DACTTOK_DIR=${PROJECT_SOURCE_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/consumers/build_consumer.cmake)
+add_test(NAME consumer.install
+         COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${consumer_dir}/prefix)
+add_test(NAME consumer.find_package
+         COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumers/installed
+                 -DBINARY=${consumer_dir}/installed -DPREFIX=${consumer_dir}/prefix
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/consumers/build_consumer.cmake)
+set_tests_properties(consumer.install PROPERTIES FIXTURES_SETUP acttok_installed)
+set_tests_properties(consumer.find_package PROPERTIES FIXTURES_REQUIRED acttok_installed)

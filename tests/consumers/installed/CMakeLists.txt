@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.23)
+project(acttok_consumer_installed LANGUAGES CXX)
+find_package(acttok 0.1 REQUIRED)
+add_executable(consumer ../consumer.cpp)
+target_link_libraries(consumer PRIVATE acttok::acttok)

@@ -7,7 +7,7 @@ set(ACTTOK_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Di
 
 function(acttok_project_target target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
-                                           -Wold-style-cast -Werror)
+                                           -Wold-style-cast -Wno-missing-field-initializers -Werror)
   target_compile_definitions(${target} PRIVATE ACTTOK_SHARED_DATA_DIR="${ACTTOK_SHARED_DATA_DIR}")
   if(ACTTOK_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=${ACTTOK_SANITIZE} -fno-sanitize-recover=all

@@ -181,18 +181,18 @@ class tokenizer {
 
   /// Decodes a code into raw actions, or says why it cannot. Never throws on bad code (model output is untrusted);
   /// throws invalid_input only for bad options (e.g. a render length the transform cannot produce).
-  [[nodiscard]] result<matrix_d> try_decode(std::span<const code_value> code, const decode_options& opt = {}) const {
+  [[nodiscard]] result<matrix_d> try_decode(std::span<const code_value> input, const decode_options& opt = {}) const {
     if (!fitted_) return fail("tokenizer::decode: the tokenizer is not fitted (call fit or load first)");
     const index d = opt.dims.value_or(dims_);
     if (d < 1) return fail("tokenizer::decode: the action dimension is unknown; pass decode_options::dims");
     if (opt.mode == decode_mode::strict) {
-      auto symbols = codec_.try_decode(code);
+      auto symbols = codec_.try_decode(input);
       if (!symbols) return failure{symbols.reason()};
       const auto& s = symbols.value();
       const auto count = static_cast<index>(s.size());
       if (count == 0 || count % d != 0)
         return fail("tokenizer::decode: the code decodes to ", count, " symbols, expected a positive multiple of D = ",
-                    d, " (", code.size(), " code values)");
+                    d, " (", input.size(), " code values)");
       const index rows = count / d;
       if (opt.horizon && rows != transform_.rows_for(*opt.horizon))
         return fail("tokenizer::decode: the code decodes to ", rows, " coefficient rows (", count,
@@ -206,7 +206,7 @@ class tokenizer {
     const index h = default_horizon(opt);
     const index rows = transform_.rows_for(h);
     const auto want = static_cast<std::size_t>(rows * d);
-    auto symbols = lenient_decode(code);
+    auto symbols = lenient_decode(input);
     matrix_d coeffs;
     if (!symbols || (opt.mode == decode_mode::reference && symbols.value().size() != want)) {
       coeffs = matrix_d::Zero(rows, d);  // the reference's zeros: any failure gives zero coefficients
@@ -219,8 +219,8 @@ class tokenizer {
   }
 
   /// try_decode, throwing decode_error with the reason.
-  [[nodiscard]] matrix_d decode(std::span<const code_value> code, const decode_options& opt = {}) const {
-    return try_decode(code, opt).value();
+  [[nodiscard]] matrix_d decode(std::span<const code_value> input, const decode_options& opt = {}) const {
+    return try_decode(input, opt).value();
   }
 
   /// Decodes many codes on `threads` workers; throws the first decode_error (by position) if any code is bad.
@@ -281,7 +281,8 @@ class tokenizer {
     if (version != file_version)
       detail::raise<format_error>(where, ": version ", version, " is not supported (this build reads version ",
                                   file_version, ")");
-    const auto& content = detail::get_field<const json&>(j, where, "tokenizer");
+    if (!j.contains("tokenizer")) detail::raise<format_error>(where, ": field 'tokenizer' is missing");
+    const json& content = j["tokenizer"];
     const auto checksum = detail::get_field<std::string>(j, where, "checksum");
     if (checksum != detail::checksum_text(content.dump()))
       detail::raise<format_error>(where, ": checksum mismatch (", checksum, " recorded, ",
@@ -343,9 +344,9 @@ class tokenizer {
     return opt.horizon.value_or(chunker_.max_length());
   }
 
-  [[nodiscard]] result<std::vector<symbol_type>> lenient_decode(std::span<const code_value> code) const {
-    if constexpr (requires { codec_.decode_reference(code); }) return codec_.decode_reference(code);
-    else return codec_.try_decode(code);
+  [[nodiscard]] result<std::vector<symbol_type>> lenient_decode(std::span<const code_value> input) const {
+    if constexpr (requires { codec_.decode_reference(input); }) return codec_.decode_reference(input);
+    else return codec_.try_decode(input);
   }
 
   [[nodiscard]] matrix_d render(const matrix_d& coeffs, index length) const {

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-cmake_minimum_required(VERSION 3.23)  # FILE_SET HEADERS
+cmake_minimum_required(VERSION 3.24)  # FILE_SET HEADERS; INTERFACE_HEADER_SETS_TO_VERIFY (3.24)
 project(acttok VERSION 0.1.0 DESCRIPTION "Header-only C++20 robot action tokenizers" LANGUAGES CXX)
 
 option(ACTTOK_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
@@ -15,9 +15,16 @@ if(NOT TARGET nlohmann_json::nlohmann_json)
 endif()
 
 file(GLOB_RECURSE ACTTOK_HEADERS CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/include/acttok/*.hpp")
+# Headers that need a library beyond Eigen and nlohmann/json (only programs that include them link it).
+set(ACTTOK_OPTIONAL_HEADERS ${ACTTOK_HEADERS})
+list(FILTER ACTTOK_OPTIONAL_HEADERS INCLUDE REGEX "/io/hdf5\\.hpp$")
+list(FILTER ACTTOK_HEADERS EXCLUDE REGEX "/io/hdf5\\.hpp$")
 add_library(acttok INTERFACE)
 add_library(acttok::acttok ALIAS acttok)
-target_sources(acttok INTERFACE FILE_SET HEADERS BASE_DIRS include FILES ${ACTTOK_HEADERS})
+target_sources(acttok INTERFACE FILE_SET HEADERS BASE_DIRS include FILES ${ACTTOK_HEADERS}
+                               FILE_SET optional_headers TYPE HEADERS BASE_DIRS include FILES ${ACTTOK_OPTIONAL_HEADERS})
+# CMAKE_VERIFY_INTERFACE_HEADER_SETS compiles each header on its own; the optional ones need their library.
+set_property(TARGET acttok PROPERTY INTERFACE_HEADER_SETS_TO_VERIFY HEADERS)
 target_compile_features(acttok INTERFACE cxx_std_20)
 target_link_libraries(acttok INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
 
@@ -25,7 +32,7 @@ if(ACTTOK_INSTALL)
   include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
   set(ACTTOK_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/acttok)
-  install(TARGETS acttok EXPORT acttokTargets FILE_SET HEADERS)
+  install(TARGETS acttok EXPORT acttokTargets FILE_SET HEADERS FILE_SET optional_headers)
   install(EXPORT acttokTargets NAMESPACE acttok:: DESTINATION ${ACTTOK_CMAKE_DIR})
   configure_package_config_file(cmake/acttokConfig.cmake.in ${PROJECT_BINARY_DIR}/acttokConfig.cmake
                                 INSTALL_DESTINATION ${ACTTOK_CMAKE_DIR})

@@ -2,6 +2,7 @@
 // acttok: the exception hierarchy and the cold, out-of-line raise helper.
 #pragma once
 
+#include <cassert>  // at file scope: ACTTOK_ASSERT below must not pull assert.h into namespace acttok
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -52,10 +53,9 @@ template <class E, class... Parts>
 
 }  // namespace detail
 
+}  // namespace acttok
+
 /// Internal invariants only (never caller or model data); overridable like nlohmann's JSON_ASSERT.
 #ifndef ACTTOK_ASSERT
-#include <cassert>
 #define ACTTOK_ASSERT(x) assert(x)
 #endif
-
-}  // namespace acttok

@@ -6,6 +6,7 @@ option(ACTTOK_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(ACTTOK_BUILD_BENCHMARKS "Build the Google Benchmark suite" ${PROJECT_IS_TOP_LEVEL})
 option(ACTTOK_BUILD_EXAMPLES "Build the examples and the acttok tool" ${PROJECT_IS_TOP_LEVEL})
 option(ACTTOK_INSTALL "Generate install rules" ${PROJECT_IS_TOP_LEVEL})
+option(ACTTOK_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 
 if(NOT TARGET Eigen3::Eigen)
   find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -51,3 +51,8 @@ add_test(NAME consumer.find_package
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumers/build_consumer.cmake)
 set_tests_properties(consumer.install PROPERTIES FIXTURES_SETUP acttok_installed)
 set_tests_properties(consumer.find_package PROPERTIES FIXTURES_REQUIRED acttok_installed)
+
+# libFuzzer targets (clang only): tests/fuzz/CMakeLists.txt.
+if(ACTTOK_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

@@ -1,4 +1,4 @@
-// expect: required for the satisfaction of 'Transform<|the required expression '[^']*inverse
+// expect: required expression .*t\.inverse\(xf, n\).* is invalid
 // A transform without inverse() must be rejected where the tokenizer is instantiated, naming the missing member.
 #include "acttok/chunk/fixed.hpp"
 #include "acttok/normalize/identity.hpp"

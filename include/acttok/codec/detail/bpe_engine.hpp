@@ -11,6 +11,7 @@
 #include <exception>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <span>
 #include <thread>
 #include <utility>
@@ -376,13 +377,14 @@ class bpe_model {
 /// The trainer behind train_bpe. Reproduces HF `BpeTrainer::do_train` (models/bpe/trainer.rs) and `Word::merge`
 /// (word.rs) merge for merge, but with linked arrays and per-pair occurrence lists instead of rescanning and
 /// shifting whole words:
-/// - words live in one global array: `sym_` (id, -1 once absorbed), `next_` (next live position in the word, or
-///   none; for an absorbed position that ends a merged span, the span's start — a back link that replaces a
-///   `prev` array), `word_of_`.
+/// - words live in one global array of 8-byte nodes: `sym` (id, -1 once absorbed) and `next` (next live position
+///   in the word, or none; for an absorbed position that ends a merged span, the span's start — a back link that
+///   replaces a `prev` array). A position's word is found through a 1-in-64 block index, not stored per position.
 /// - per pair: HF's `pair_counts` value (same arithmetic, same quirks), and a list of positions where the pair was
-///   formed, invalidated lazily (checked against `sym_`/`next_` when read, compacted when mostly stale).
+///   formed, invalidated lazily (checked against the nodes when read, compacted when mostly stale).
 /// - the queue holds HF's `Merge` entries: (count, pair, set of words). The word sets are HF's `where_to_update`
-///   sets; a merge touches only words in the popped entry's set, as HF does.
+///   sets (delta-varint coded: most entries never pop, and their sets are most of the memory); a merge touches
+///   only words in the popped entry's set, as HF does.
 class bpe_trainer {
  public:
   bpe_trainer(std::span<const bpe_word> words, std::int32_t alphabet_size, const bpe_train_options& options)
@@ -440,6 +442,27 @@ class bpe_trainer {
     std::vector<std::uint32_t> where;   // positions where the pair was formed; stale ones dropped lazily
   };
 
+  /// Pair states in fixed chunks: the store grows to millions of pairs, and a vector would move (and fault in)
+  /// all of them on every doubling.
+  class pair_store {
+   public:
+    static constexpr std::size_t chunk = 4096;
+    [[nodiscard]] std::size_t size() const noexcept { return size_; }
+    pair_state& operator[](std::size_t i) noexcept { return chunks_[i / chunk][i % chunk]; }
+    const pair_state& operator[](std::size_t i) const noexcept { return chunks_[i / chunk][i % chunk]; }
+    pair_state& emplace_back() {
+      if (size_ % chunk == 0) chunks_.push_back(std::make_unique<pair_state[]>(chunk));
+      return (*this)[size_++];
+    }
+    void resize(std::size_t n) {
+      while (size_ < n) emplace_back();
+    }
+
+   private:
+    std::vector<std::unique_ptr<pair_state[]>> chunks_;
+    std::size_t size_ = 0;
+  };
+
   /// HF's `Merge`: ordered by count, then the smaller pair first (`other.pair.cmp(&self.pair)`). Entries equal in
   /// both (the same pair queued twice with the same count) pop in an order that depends on HF's HashMap iteration
   /// and BinaryHeap internals, i.e. is not deterministic there; acttok pops the one pushed first (`seq`).
@@ -468,9 +491,8 @@ class bpe_trainer {
     if (alphabet_size_ < 1) raise<invalid_input>("train_bpe: alphabet_size is ", alphabet_size_, "; expected >= 1");
     word_begin_.resize(words.size() + 1);
     word_count_.resize(words.size());
-    sym_.resize(total);
-    next_.resize(total);
-    word_of_.resize(total);
+    nodes_.resize(total);
+    block_word_.resize(total / block + 2);
     std::size_t g = 0;
     for (std::size_t w = 0; w < words.size(); ++w) {
       word_begin_[w] = static_cast<std::uint32_t>(g);
@@ -480,13 +502,23 @@ class bpe_trainer {
         if (s[i] < 0 || s[i] >= alphabet_size_) [[unlikely]]
           raise<invalid_input>("train_bpe: symbol ", s[i], " at position ", i, " of word ", w,
                                " is outside the alphabet [0, ", alphabet_size_, ")");
-        sym_[g] = s[i];
-        next_[g] = i + 1 < s.size() ? static_cast<std::uint32_t>(g + 1) : none;
-        word_of_[g] = static_cast<std::uint32_t>(w);
+        nodes_[g].sym = s[i];
+        nodes_[g].next = i + 1 < s.size() ? static_cast<std::uint32_t>(g + 1) : none;
+        if (g % block == 0) block_word_[g / block] = static_cast<std::uint32_t>(w);
       }
     }
     word_begin_[words.size()] = static_cast<std::uint32_t>(g);
+    // the blocks past the last position point at the last word, so a search range always ends in a valid word
+    for (std::size_t b = (total + block - 1) / block; b < block_word_.size(); ++b)
+      block_word_[b] = static_cast<std::uint32_t>(words.empty() ? 0 : words.size() - 1);
     word_mark_.assign(words.size(), 0);
+  }
+
+  /// The word holding position g: a binary search between the words at the two block boundaries around g.
+  [[nodiscard]] std::uint32_t word_of(std::uint32_t g) const noexcept {
+    const std::uint32_t lo = block_word_[g / block], hi = block_word_[g / block + 1];
+    const auto it = std::upper_bound(word_begin_.begin() + lo, word_begin_.begin() + hi + 1, g);
+    return static_cast<std::uint32_t>(it - word_begin_.begin() - 1);
   }
 
   /// HF `count_pairs`: every window of two symbols counts, overlapping ones included ("aaa" gives (a, a) twice),
@@ -497,7 +529,7 @@ class bpe_trainer {
     const std::size_t n_words = word_count_.size();
     unsigned threads = options_.threads != 0 ? options_.threads : std::thread::hardware_concurrency();
     if (threads == 0) threads = 1;
-    const std::size_t total = sym_.size();
+    const std::size_t total = nodes_.size();
     // below ~64k symbols per thread, starting threads costs more than it saves
     threads = static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(threads, total / 65536 + 1)));
     std::vector<std::size_t> cut(threads + 1, n_words);
@@ -513,13 +545,12 @@ class bpe_trainer {
       std::uint64_t key;
       std::int64_t count = 0;
       std::uint32_t occurrences = 0;
-      std::uint32_t words = 0;
       std::uint32_t last_word = none;
     };
     struct local_state {
       bpe_pair_table index;
       std::vector<local_pair> pairs;
-      std::vector<std::uint32_t> global, where_at, set_at;
+      std::vector<std::uint32_t> global, where_at;
     };
     std::vector<local_state> local(threads);
 
@@ -528,7 +559,7 @@ class bpe_trainer {
       for (std::size_t w = cut[t]; w < cut[t + 1]; ++w) {
         const std::uint32_t b = word_begin_[w], e = word_begin_[w + 1];
         for (std::uint32_t g = b; g + 1 < e; ++g) {
-          const std::uint64_t key = bpe_pair_key(sym_[g], sym_[g + 1]);
+          const std::uint64_t key = bpe_pair_key(nodes_[g].sym, nodes_[g + 1].sym);
           if (!fill) {
             bool inserted = false;
             const std::uint32_t li = ls.index.insert(key, static_cast<std::uint32_t>(ls.pairs.size()), inserted);
@@ -536,15 +567,9 @@ class bpe_trainer {
             local_pair& p = ls.pairs[li];
             p.count += static_cast<std::int64_t>(word_count_[w]);
             ++p.occurrences;
-            if (p.last_word != w) p.last_word = static_cast<std::uint32_t>(w), ++p.words;
           } else {
             const std::uint32_t li = ls.index.find(key);
-            pair_state& ps = pairs_[ls.global[li]];
-            ps.where[ls.where_at[li]++] = g;
-            if (ls.pairs[li].last_word != w) {
-              ls.pairs[li].last_word = static_cast<std::uint32_t>(w);
-              sets_[ls.global[li]][ls.set_at[li]++] = static_cast<std::uint32_t>(w);
-            }
+            pairs_[ls.global[li]].where[ls.where_at[li]++] = g;
           }
         }
       }
@@ -566,29 +591,37 @@ class bpe_trainer {
       pairs_[i].left = static_cast<token_id>(keys[i] >> 32);
       pairs_[i].right = static_cast<token_id>(keys[i] & 0xFFFFFFFFU);
     }
-    std::vector<std::uint32_t> where_size(keys.size(), 0), set_size(keys.size(), 0);
+    std::vector<std::uint32_t> where_size(keys.size(), 0);
     for (auto& ls : local) {
       ls.global.resize(ls.pairs.size());
       ls.where_at.resize(ls.pairs.size());
-      ls.set_at.resize(ls.pairs.size());
       for (std::size_t li = 0; li < ls.pairs.size(); ++li) {
         local_pair& p = ls.pairs[li];
         const std::uint32_t gi = pair_index_.find(p.key);
         ls.global[li] = gi;
         ls.where_at[li] = where_size[gi];
-        ls.set_at[li] = set_size[gi];
         where_size[gi] += p.occurrences;
-        set_size[gi] += p.words;
         pairs_[gi].count += p.count;
-        p.last_word = none;
       }
     }
     for (std::size_t i = 0; i < keys.size(); ++i) {
       pairs_[i].where.resize(where_size[i]);
       pairs_[i].live = where_size[i];
-      sets_[i].resize(set_size[i]);
     }
     run_threads(threads, [&](unsigned t) { pass(t, true); });
+    local.clear();
+    // Each pair's word set (HF's initial where_to_update) from its position list, which is in position order, so
+    // the words come ascending; pairs are independent, so threads take interleaved pairs.
+    run_threads(threads, [&](unsigned t) {
+      for (std::size_t i = t; i < keys.size(); i += threads) {
+        std::uint32_t last = none;
+        for (const std::uint32_t g : pairs_[i].where) {
+          const std::uint32_t w = word_of(g);
+          if (w != last) set_append(sets_[i], last, w), last = w;
+        }
+        sets_[i].shrink_to_fit();
+      }
+    });
 
     // HF pushes every pair with count > 0 (the order among distinct pairs does not matter: they never tie)
     heap_.reserve(keys.size());
@@ -625,12 +658,13 @@ class bpe_trainer {
   }
 
   [[nodiscard]] bool is_pair_at(std::uint32_t g, token_id l, token_id r) const noexcept {
-    return sym_[g] == l && next_[g] != none && sym_[next_[g]] == r;
+    const node a = nodes_[g];
+    return a.sym == l && a.next != none && nodes_[a.next].sym == r;
   }
   /// The live position before g in its word, or none (through the back link stored in an absorbed position).
   [[nodiscard]] std::uint32_t prev_of(std::uint32_t g, std::uint32_t w) const noexcept {
     if (g == word_begin_[w]) return none;
-    return sym_[g - 1] >= 0 ? g - 1 : next_[g - 1];
+    return nodes_[g - 1].sym >= 0 ? g - 1 : nodes_[g - 1].next;
   }
 
   std::uint32_t new_set() {
@@ -643,8 +677,33 @@ class bpe_trainer {
     return static_cast<std::uint32_t>(sets_.size() - 1);
   }
   void release_set(std::uint32_t s) {
-    std::vector<std::uint32_t>().swap(sets_[s]);
+    std::vector<std::uint8_t>().swap(sets_[s]);
     free_sets_.push_back(s);
+  }
+
+  /// Appends word w (> last, or the first when last is none) to a set: LEB128 varint of the gap.
+  static void set_append(std::vector<std::uint8_t>& set, std::uint32_t last, std::uint32_t w) {
+    std::uint32_t gap = last == none ? w + 1 : w - last;  // >= 1
+    while (gap >= 0x80) {
+      set.push_back(static_cast<std::uint8_t>(gap | 0x80));
+      gap >>= 7;
+    }
+    set.push_back(static_cast<std::uint8_t>(gap));
+  }
+  /// Calls f(w) for every word of a set, ascending.
+  template <class F>
+  static void set_for_each(const std::vector<std::uint8_t>& set, F&& f) {
+    std::uint32_t w = none;  // none + 1 wraps to 0: the first gap is w + 1
+    for (std::size_t i = 0; i < set.size();) {
+      std::uint32_t gap = 0;
+      for (int shift = 0;; shift += 7) {
+        const std::uint8_t b = set[i++];
+        gap |= std::uint32_t{b & 0x7FU} << shift;
+        if ((b & 0x80U) == 0) break;
+      }
+      w += gap;
+      f(w);
+    }
   }
 
   /// Merges the popped entry's pair in the words of its set (HF: `Word::merge` on each word of `top.pos`), then
@@ -653,7 +712,7 @@ class bpe_trainer {
     const std::uint32_t p = top.pair;
     const token_id l = pairs_[p].left, r = pairs_[p].right;
     ++stamp_;
-    for (const std::uint32_t w : sets_[top.set]) word_mark_[w] = stamp_;
+    set_for_each(sets_[top.set], [&](std::uint32_t w) { word_mark_[w] = stamp_; });
     release_set(top.set);
     // Collect the live occurrences in marked words; keep the ones in other words (a later entry for this pair may
     // cover them), drop the stale ones.
@@ -662,16 +721,18 @@ class bpe_trainer {
     std::size_t keep = 0;
     for (const std::uint32_t g : where) {
       if (!is_pair_at(g, l, r)) continue;
-      if (word_mark_[word_of_[g]] == stamp_) hits_.push_back(g);
+      const std::uint32_t w = word_of(g);
+      if (word_mark_[w] == stamp_) hits_.push_back({g, w});
       else where[keep++] = g;
     }
     where.resize(keep);
     // Left to right within each word, as HF's scan; positions never move, so position order is that order.
     if (!std::is_sorted(hits_.begin(), hits_.end())) std::sort(hits_.begin(), hits_.end());
-    for (const std::uint32_t g : hits_) {
+    for (const auto& [g, w] : hits_) {
       // HF's scan resumes after the new symbol, so in "aaa" the (a, a) at 1 is gone once 0 merged: re-check
-      if (is_pair_at(g, l, r)) merge_at(g, id, p, l, r);
+      if (is_pair_at(g, l, r)) merge_at(g, w, id, p, l, r);
     }
+    shrink(pairs_[p]);
     for (const std::uint32_t q : pending_) {
       pair_state& qs = pairs_[q];
       const std::uint32_t s = qs.pending;
@@ -692,27 +753,25 @@ class bpe_trainer {
   /// not decreased (HF quirk: `pair_counts[pair]` keeps its value, and a later entry for the same pair can merge
   /// again). A +1 is made only when the two tokens' lengths sum to less than max_token_length (HF:
   /// `a.len + b.len < max_length`, strictly); such pairs never get a count, so they are not tracked at all.
-  void merge_at(std::uint32_t g, token_id id, std::uint32_t p, token_id l, token_id r) {
-    const std::uint32_t w = word_of_[g];
+  void merge_at(std::uint32_t g, std::uint32_t w, token_id id, std::uint32_t p, token_id l, token_id r) {
     const auto c = static_cast<std::int64_t>(word_count_[w]);
-    const std::uint32_t h = next_[g];
+    const std::uint32_t h = nodes_[g].next;
     const std::uint32_t before = prev_of(g, w);
-    const std::uint32_t after = next_[h];
+    const std::uint32_t after = nodes_[h].next;
     --pairs_[p].live;
     const std::size_t max_len = options_.max_token_length == 0 ? std::numeric_limits<std::size_t>::max()
                                                                  : options_.max_token_length;
     const std::size_t new_len = vocab_.length(id);
     if (before != none) {
-      const token_id a = sym_[before];
+      const token_id a = nodes_[before].sym;
       lose(a, l, c);
       if (vocab_.length(a) + new_len < max_len) gain(a, id, before, w, c);
     }
-    sym_[g] = id;
-    sym_[h] = -1;
-    next_[g] = after;
+    nodes_[g] = {id, after};
+    nodes_[h].sym = -1;
     if (after != none) {
-      next_[after - 1] = g;  // back link: the absorbed position ending the new span points at its start
-      const token_id b = sym_[after];
+      nodes_[after - 1].next = g;  // back link: the absorbed position ending the new span points at its start
+      const token_id b = nodes_[after].sym;
       lose(r, b, c);
       if (new_len + vocab_.length(b) < max_len) gain(id, b, g, w, c);
     }
@@ -721,17 +780,20 @@ class bpe_trainer {
   void lose(token_id a, token_id b, std::int64_t c) {
     const std::uint32_t q = pair_index_.find(bpe_pair_key(a, b));
     if (q == bpe_pair_table::npos) return;  // an untracked pair (over the length limit): its count is never read
-    pairs_[q].count -= c;
-    --pairs_[q].live;
+    pair_state& qs = pairs_[q];
+    qs.count -= c;
+    --qs.live;
+    // drop stale positions once they are most of the list, so lists of pairs that stop growing shrink too
+    if (qs.where.size() > 2 * std::size_t{qs.live} + 16) compact(qs);
   }
 
   void gain(token_id a, token_id b, std::uint32_t pos, std::uint32_t w, std::int64_t c) {
     bool inserted = false;
     const std::uint32_t q = pair_index_.insert(bpe_pair_key(a, b), static_cast<std::uint32_t>(pairs_.size()), inserted);
     if (inserted) {
-      pairs_.emplace_back();
-      pairs_.back().left = a;
-      pairs_.back().right = b;
+      pair_state& fresh = pairs_.emplace_back();
+      fresh.left = a;
+      fresh.right = b;
     }
     pair_state& qs = pairs_[q];
     qs.count += c;
@@ -744,8 +806,8 @@ class bpe_trainer {
       pending_.push_back(q);
     }
     if (qs.last_word != w) {
+      set_append(sets_[qs.pending], qs.last_word, w);
       qs.last_word = w;
-      sets_[qs.pending].push_back(w);
     }
   }
 
@@ -754,6 +816,10 @@ class bpe_trainer {
     for (const std::uint32_t g : qs.where)
       if (is_pair_at(g, qs.left, qs.right)) qs.where[keep++] = g;
     qs.where.resize(keep);
+    shrink(qs);
+  }
+  static void shrink(pair_state& qs) {
+    if (qs.where.capacity() > 2 * qs.where.size() + 16) qs.where.shrink_to_fit();
   }
 
   std::int32_t alphabet_size_;
@@ -761,19 +827,23 @@ class bpe_trainer {
   bpe_vocab vocab_;
   std::vector<std::uint32_t> word_begin_;
   std::vector<std::uint64_t> word_count_;
-  std::vector<token_id> sym_;
-  std::vector<std::uint32_t> next_;
-  std::vector<std::uint32_t> word_of_;
+  struct node {
+    token_id sym;
+    std::uint32_t next;
+  };
+  static constexpr std::uint32_t block = 64;  // positions per entry of block_word_
+  std::vector<node> nodes_;
+  std::vector<std::uint32_t> block_word_;     // word holding position b·block (the last word past the end)
   std::vector<std::uint32_t> word_mark_;
   std::uint32_t stamp_ = 0;
-  std::vector<pair_state> pairs_;
+  pair_store pairs_;
   bpe_pair_table pair_index_;
-  std::vector<std::vector<std::uint32_t>> sets_;
+  std::vector<std::vector<std::uint8_t>> sets_;
   std::vector<std::uint32_t> free_sets_;
   std::vector<entry> heap_;
   std::uint64_t seq_ = 0;
   std::vector<std::uint32_t> pending_;
-  std::vector<std::uint32_t> hits_;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> hits_;  // (position, word) of the merges of one step
 };
 
 /// Trains BPE on `words` and returns the model. Reproduces the Hugging Face `BpeTrainer` merge sequence exactly

@@ -7,7 +7,9 @@
 #include "acttok/core/types.hpp"
 #include "acttok/transform/concepts.hpp"
 #include "acttok/transform/detail/basis_cache.hpp"
+#include "acttok/transform/detail/dct_kernel.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -22,6 +24,10 @@ namespace acttok {
 /// coefficients rendered at 2H give the same curve sampled twice as densely (orthonormal coefficients scale with
 /// √length, so rendering uses the reference length's c_k).
 /// Bases are built once per length and cached (thread-safe); products run in the input's precision.
+/// Speed: the full transform and its inverse run on the even/odd folded basis (detail::dct_plan: 938 instead of
+/// 2500 multiplies per column at H = 50), in registers, with AVX2 or AVX-512 picked at run time on x86-64; the
+/// batch forms run many chunks per call without allocating per chunk. Results agree with the plain product
+/// (`basis(H) * chunk`) to rounding (a few ulps), not bit for bit, and may differ in the last bits between CPUs.
 /// @see Pertsch et al. 2025 (FAST), DCT step; Fourier flow matching eqs. 1–2.
 class dct2 {
  public:
@@ -48,6 +54,27 @@ class dct2 {
   }
   [[nodiscard]] matrix_d inverse(const Eigen::Ref<const matrix_d>& coeffs, index n) const {
     return inverse_impl<double>(coeffs, n);
+  }
+
+  /// Forward transform of many chunks of the same length h in one call (the layout of a C-order [count, h, D]
+  /// array, as scipy.fft.dct(x, axis=1) takes it): `stacked` is (count·h)×D, chunk c in rows [c·h, (c+1)·h).
+  /// Chunk c of the result, rows [c·R, (c+1)·R) of the (count·R)×D output, equals forward() of chunk c exactly.
+  /// @throws invalid_input if h < 1 or the row count is not a multiple of h
+  [[nodiscard]] matrix_f forward_batch(const Eigen::Ref<const matrix_f>& stacked, index h) const {
+    return forward_batch_impl<float>(stacked, h);
+  }
+  [[nodiscard]] matrix_d forward_batch(const Eigen::Ref<const matrix_d>& stacked, index h) const {
+    return forward_batch_impl<double>(stacked, h);
+  }
+
+  /// Inverse of many codes of r coefficient rows each, rendered at n rows: (count·r)×D → (count·n)×D; block c
+  /// equals inverse() of block c exactly.
+  /// @throws invalid_input if r < 1, the row count is not a multiple of r, or inverse() would throw
+  [[nodiscard]] matrix_f inverse_batch(const Eigen::Ref<const matrix_f>& stacked, index r, index n) const {
+    return inverse_batch_impl<float>(stacked, r, n);
+  }
+  [[nodiscard]] matrix_d inverse_batch(const Eigen::Ref<const matrix_d>& stacked, index r, index n) const {
+    return inverse_batch_impl<double>(stacked, r, n);
   }
 
   /// Coefficient rows for an n-row chunk.
@@ -89,30 +116,72 @@ class dct2 {
   struct build_basis {
     matrix<S> operator()(index n) const {
       matrix<S> b(n, n);
-      const double nd = static_cast<double>(n);
-      for (index k = 0; k < n; ++k) {
-        const double c = k == 0 ? std::sqrt(1.0 / nd) : std::sqrt(2.0 / nd);
-        for (index i = 0; i < n; ++i) {
-          // Reduce the angle's integer multiple of π exactly (k(2i+1) mod 4n) before cos, for accuracy at large n.
-          const auto m = (k * (2 * i + 1)) % (4 * n);
-          b(k, i) = static_cast<S>(c * std::cos(std::numbers::pi * static_cast<double>(m) / (2.0 * nd)));
-        }
-      }
+      for (index k = 0; k < n; ++k)
+        for (index i = 0; i < n; ++i) b(k, i) = static_cast<S>(detail::dct_basis_entry(n, k, i));
       return b;
     }
   };
 
   template <Real S>
-  [[nodiscard]] matrix<S> forward_impl(const Eigen::Ref<const matrix<S>>& chunk) const {
-    const index n = chunk.rows();
-    if (n < 1) detail::raise<invalid_input>("dct2::forward: chunk has 0 rows, expected at least 1");
-    const matrix<S>& b = basis<S>(n);
-    if (!truncated()) return b * chunk;
-    // Frequencies at or above n are not determined by n samples: they are zero (minimum-norm).
-    matrix<S> out = matrix<S>::Zero(keep_, chunk.cols());
+  struct build_plan {
+    detail::dct_plan<S> operator()(index n) const { return detail::dct_plan<S>(n); }
+  };
+
+  /// The folded factorization of the n-point transform, cached per n like the basis.
+  template <Real S>
+  [[nodiscard]] static const detail::dct_plan<S>& plan(index n) {
+    static detail::basis_cache<detail::dct_plan<S>, build_plan<S>> cache;
+    return cache.get(n);
+  }
+
+  // Runs the full forward transform of `count` chunks of n rows from `in` (row stride in_ld) into `out` (row
+  // stride out_ld), keeping the first `rows` coefficient rows of each.
+  template <Real S>
+  static void forward_rows(const S* in, index in_ld, index n, index d, index count, S* out, index out_ld, index rows) {
+    if (count == 0 || d == 0) return;
+    detail::dct_forward<S>({&plan<S>(n), in, in_ld, n * in_ld, out, out_ld, rows * out_ld, d, count, rows});
+  }
+
+  // A truncated plan's coefficients: the first min(K, n) rows of the full transform (rows at or above n are not
+  // determined by n samples: zero, the minimum-norm choice), referred to the reference length.
+  template <Real S>
+  void truncate_into(const S* in, index in_ld, index n, index d, S* out, index out_ld) const {
     const index rows = std::min(keep_, n);
-    out.topRows(rows).noalias() = b.topRows(rows) * chunk;
-    if (n != reference_length_) out *= static_cast<S>(std::sqrt(static_cast<double>(reference_length_) / static_cast<double>(n)));
+    forward_rows<S>(in, in_ld, n, d, 1, out, out_ld, rows);
+    for (index k = rows; k < keep_; ++k)
+      for (index c = 0; c < d; ++c) out[k * out_ld + c] = S(0);
+    if (n != reference_length_) {
+      const auto g = static_cast<S>(std::sqrt(static_cast<double>(reference_length_) / static_cast<double>(n)));
+      for (index k = 0; k < rows; ++k)
+        for (index c = 0; c < d; ++c) out[k * out_ld + c] *= g;
+    }
+  }
+
+  template <Real S>
+  [[nodiscard]] matrix<S> forward_impl(const Eigen::Ref<const matrix<S>>& chunk) const {
+    const index n = chunk.rows(), d = chunk.cols();
+    if (n < 1) detail::raise<invalid_input>("dct2::forward: chunk has 0 rows, expected at least 1");
+    matrix<S> out(rows_for(n), d);
+    if (!truncated()) forward_rows<S>(chunk.data(), chunk.outerStride(), n, d, 1, out.data(), d, n);
+    else truncate_into<S>(chunk.data(), chunk.outerStride(), n, d, out.data(), d);
+    return out;
+  }
+
+  template <Real S>
+  [[nodiscard]] matrix<S> forward_batch_impl(const Eigen::Ref<const matrix<S>>& stacked, index h) const {
+    if (h < 1) detail::raise<invalid_input>("dct2::forward_batch: chunk length ", h, ", expected at least 1");
+    if (stacked.rows() % h != 0)
+      detail::raise<invalid_input>("dct2::forward_batch: ", stacked.rows(), " rows are not a whole number of chunks of ",
+                                   h, " rows");
+    const index count = stacked.rows() / h, d = stacked.cols(), r = rows_for(h);
+    matrix<S> out(count * r, d);
+    if (!truncated()) {
+      forward_rows<S>(stacked.data(), stacked.outerStride(), h, d, count, out.data(), d, h);
+    } else {
+      for (index c = 0; c < count; ++c)
+        truncate_into<S>(stacked.data() + c * h * stacked.outerStride(), stacked.outerStride(), h, d,
+                         out.data() + c * r * d, d);
+    }
     return out;
   }
 
@@ -124,8 +193,43 @@ class dct2 {
     if (truncated() && r != keep_)
       detail::raise<invalid_input>("dct2::inverse: coefficients have ", r, " rows, expected ", keep_,
                                    " (the kept coefficients)");
-    if (!truncated() && n == r) return basis<S>(n).transpose() * coeffs;  // the orthonormal inverse
-    // Render the cosine series at n samples with the reference length's normalisation (amplitude-consistent).
+    if (!truncated() && n == r) {  // the orthonormal inverse, on the folded basis
+      matrix<S> out(n, coeffs.cols());
+      if (coeffs.cols() > 0)
+        detail::dct_inverse<S>({&plan<S>(n), coeffs.data(), coeffs.outerStride(), 0, out.data(), coeffs.cols(), 0,
+                                coeffs.cols(), 1, n});
+      return out;
+    }
+    return synthesis<S>(r, n) * coeffs;
+  }
+
+  template <Real S>
+  [[nodiscard]] matrix<S> inverse_batch_impl(const Eigen::Ref<const matrix<S>>& stacked, index r, index n) const {
+    if (r < 1) detail::raise<invalid_input>("dct2::inverse_batch: code length ", r, " rows, expected at least 1");
+    if (stacked.rows() % r != 0)
+      detail::raise<invalid_input>("dct2::inverse_batch: ", stacked.rows(), " rows are not a whole number of codes of ",
+                                   r, " rows");
+    if (n < 1) detail::raise<invalid_input>("dct2::inverse_batch: output length ", n, ", expected at least 1");
+    if (truncated() && r != keep_)
+      detail::raise<invalid_input>("dct2::inverse_batch: codes have ", r, " rows, expected ", keep_,
+                                   " (the kept coefficients)");
+    const index count = stacked.rows() / r, d = stacked.cols();
+    matrix<S> out(count * n, d);
+    if (count == 0 || d == 0) return out;
+    if (!truncated() && n == r) {
+      detail::dct_inverse<S>({&plan<S>(n), stacked.data(), stacked.outerStride(), r * stacked.outerStride(),
+                              out.data(), d, n * d, d, count, n});
+      return out;
+    }
+    const matrix<S> synth = synthesis<S>(r, n);
+    for (index c = 0; c < count; ++c) out.middleRows(c * n, n).noalias() = synth * stacked.middleRows(c * r, r);
+    return out;
+  }
+
+  // The n×r matrix rendering r cosine coefficients at n samples with the reference length's normalisation
+  // (amplitude-consistent: the same coefficients at 2n give the same curve sampled twice as densely).
+  template <Real S>
+  [[nodiscard]] matrix<S> synthesis(index r, index n) const {
     const index ref = truncated() ? reference_length_ : r;
     const double nd = static_cast<double>(n), refd = static_cast<double>(ref);
     matrix<S> synth(n, r);
@@ -135,7 +239,7 @@ class dct2 {
         synth(i, k) = static_cast<S>(c * std::cos(std::numbers::pi * static_cast<double>(k) *
                                                   (2.0 * static_cast<double>(i) + 1.0) / (2.0 * nd)));
     }
-    return synth * coeffs;
+    return synth;
   }
 
   index keep_ = 0;              // 0: full transform

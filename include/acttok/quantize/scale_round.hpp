@@ -7,11 +7,13 @@
 #include "acttok/core/types.hpp"
 #include "acttok/quantize/concepts.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
 #include <span>
 #include <string>
+#include <type_traits>
 
 namespace acttok {
 
@@ -22,8 +24,8 @@ enum class out_of_range {
   unchecked,  ///< no alphabet check; the codec decides (Hugging Face mode clamps below min_token like the reference)
 };
 
-/// FAST's quantizer: symbol = round(γ·x), ties to even (`np.around`, here `std::nearbyint` in the default rounding
-/// mode), computed in the input's precision (float32 stays float32, as scipy/numpy do). Fitting records the range of
+/// FAST's quantizer: symbol = round(γ·x), ties to even (`np.around`; here round_even, equal to `std::nearbyint` in
+/// the default rounding mode), computed in the input's precision (float32 stays float32, as scipy/numpy do). Fitting records the range of
 /// symbols seen, which becomes the BPE alphabet. Dequantize is s / γ in double (the reference's `coeff / scale`).
 /// @see Pertsch et al. 2025 (FAST); fast-reference.md quirk 1
 class scale_round {
@@ -72,8 +74,25 @@ class scale_round {
   [[nodiscard]] index count_nonzero(const Eigen::Ref<const matrix<S>>& x) const {
     const S g = static_cast<S>(scale_);
     index n = 0;
-    for (index i = 0; i < x.size(); ++i) n += std::nearbyint(g * x.data()[i]) != S(0) ? 1 : 0;
+    for (index r = 0; r < x.rows(); ++r) {
+      const S* row = x.data() + r * x.outerStride();
+      for (index c = 0; c < x.cols(); ++c) n += round_even<S>(g * row[c]) != S(0) ? 1 : 0;
+    }
     return n;
+  }
+
+  /// std::nearbyint in the default rounding mode (ties to even), as plain arithmetic that vectorizes (nearbyint is
+  /// a library call unless SSE4.1 is enabled): for |v| < 2^52 (2^23 in float), |v| + 2^52 has integer spacing, so
+  /// the addition rounds |v| to an integer with ties to even (2^52 is even); larger |v| are integers already. The
+  /// sign is put back with copysign, so -0.3 gives -0 like nearbyint. NaN stays NaN. Exact, bit for bit.
+  template <Real S>
+  [[nodiscard]] static S round_even(S v) noexcept {
+    constexpr S magic = std::is_same_v<S, float> ? S(8388608.0F) : S(4503599627370496.0);  // 2^23, 2^52
+    const S a = std::fabs(v);
+    // Needs IEEE arithmetic (no -ffast-math, which may fold (a + m) − m to a). Taking |v| first also keeps the
+    // caller's γ·x out of a fused multiply-add: the product is rounded to S before it is rounded to an integer.
+    const S r = (a + magic) - magic;
+    return std::copysign(a < magic ? r : a, v);  // a select, not a branch: the loops stay vectorizable
   }
 
   [[nodiscard]] std::optional<symbol_range> alphabet() const noexcept { return alphabet_; }
@@ -117,7 +136,7 @@ class scale_round {
   // One coefficient → symbol; `pos` only for the message.
   template <Real S>
   [[nodiscard]] symbol round_one(S x, index pos) const {
-    const S r = std::nearbyint(static_cast<S>(scale_) * x);
+    const S r = round_even<S>(static_cast<S>(scale_) * x);
     // int32 bounds are exact in double; in float, 2^31 is exact and is the first value out of range.
     if (!(r >= S(-2147483648.0) && r < S(2147483648.0))) [[unlikely]]
       detail::raise<invalid_input>("scale_round::quantize: coefficient ", x, " at flat index ", pos, " times scale ",
@@ -127,9 +146,36 @@ class scale_round {
 
   template <Real S>
   [[nodiscard]] matrix_i quantize_impl(const Eigen::Ref<const matrix<S>>& x) const {
-    matrix_i out(x.rows(), x.cols());
-    const index cols = x.cols();
-    for (index r = 0; r < x.rows(); ++r) {
+    const index rows = x.rows(), cols = x.cols(), ld = x.outerStride();
+    matrix_i out(rows, cols);
+    const S g = static_cast<S>(scale_);
+    // Fast path, branch-free so it vectorizes: one pass checks that every rounded value is an int32 (NaN fails),
+    // the next converts and tracks the symbols' range. Anything unusual (beyond int32, outside the alphabet) is
+    // redone by the element-wise path below, which raises or saturates exactly as before, at the first offender.
+    bool representable = true;
+    for (index r = 0; r < rows; ++r) {
+      const S* row = x.data() + r * ld;
+      for (index c = 0; c < cols; ++c) {
+        const S v = round_even<S>(g * row[c]);
+        representable &= (v >= S(-2147483648.0)) & (v < S(2147483648.0));
+      }
+    }
+    if (representable) {
+      symbol lo = std::numeric_limits<symbol>::max(), hi = std::numeric_limits<symbol>::min();
+      for (index r = 0; r < rows; ++r) {
+        const S* row = x.data() + r * ld;
+        symbol* o = out.data() + r * cols;
+        for (index c = 0; c < cols; ++c) {
+          const auto s = static_cast<symbol>(round_even<S>(g * row[c]));
+          o[c] = s;
+          lo = std::min(lo, s);
+          hi = std::max(hi, s);
+        }
+      }
+      const bool checked = alphabet_ && mode_ != out_of_range::unchecked;
+      if (!checked || out.size() == 0 || (alphabet_->contains(lo) && alphabet_->contains(hi))) return out;
+    }
+    for (index r = 0; r < rows; ++r) {
       for (index c = 0; c < cols; ++c) {
         symbol s = round_one<S>(x(r, c), r * cols + c);
         if (alphabet_ && mode_ != out_of_range::unchecked && !alphabet_->contains(s)) [[unlikely]] {

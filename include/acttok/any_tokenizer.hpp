@@ -2,6 +2,7 @@
 // acttok: a type-erased tokenizer so a program picks the paradigm at run time (the comparison tool does).
 #pragma once
 
+#include "acttok/hf.hpp"
 #include "acttok/paradigms.hpp"
 
 #include <memory>
@@ -38,7 +39,8 @@ class any_tokenizer {
   /// An unfitted tokenizer of a named paradigm. @throws invalid_input for an unknown name (listing the known ones)
   [[nodiscard]] static any_tokenizer make(std::string_view paradigm, const paradigm_options& o = {});
 
-  /// Loads any acttok tokenizer file, choosing the paradigm from the policy kinds it records.
+  /// Loads any acttok tokenizer file, choosing the paradigm from the policy kinds it records, or a Hugging Face
+  /// FAST directory (tokenizer.json + processor_config.json) as "fast-hf".
   /// @throws format_error if the file is damaged or matches no known paradigm
   [[nodiscard]] static any_tokenizer load(const std::filesystem::path& path);
 
@@ -162,12 +164,17 @@ inline any_tokenizer any_tokenizer::make(std::string_view paradigm, const paradi
   if (paradigm == "fourier-flow")
     return {"fourier-flow", make_fourier_flow({.horizon = o.horizon, .stride = o.stride})};
   if (paradigm == "bspline") return {"bspline", make_bspline({.horizon = o.horizon, .stride = o.stride})};
+  if (paradigm == "fast-hf")
+    return {"fast-hf",
+            make_fast_hf({.horizon = o.horizon, .stride = o.stride, .scale = o.scale, .vocab_size = o.vocab_size})};
   std::string known;
   for (const auto n : paradigm_names) known += (known.empty() ? "" : ", ") + std::string(n);
+  known += " (or fast-hf, the Hugging Face compatible FAST)";
   detail::raise<invalid_input>("any_tokenizer::make: unknown paradigm '", paradigm, "', expected one of ", known);
 }
 
 inline any_tokenizer any_tokenizer::load(const std::filesystem::path& path) {
+  if (std::filesystem::is_directory(path)) return {"fast-hf", import_hf(path)};
   const std::string text = detail::read_file(path, "any_tokenizer::load");
   json j;
   try {
@@ -189,6 +196,7 @@ inline any_tokenizer any_tokenizer::load(const std::filesystem::path& path) {
   if (auto t = attempt.template operator()<binning>("binning")) return *t;
   if (auto t = attempt.template operator()<fourier_flow>("fourier-flow")) return *t;
   if (auto t = attempt.template operator()<bspline_tokenizer>("bspline")) return *t;
+  if (auto t = attempt.template operator()<fast_hf>("fast-hf")) return *t;
   detail::raise<format_error>("any_tokenizer::load: '", path.string(),
                               "' is not an acttok tokenizer of a known paradigm (its policy kinds match none)");
 }

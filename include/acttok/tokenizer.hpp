@@ -102,7 +102,7 @@ class tokenizer {
     dataset<double> normalized(data.size());
     detail::parallel_for(data.size(), opt.threads,
                          [&](std::size_t i) { normalized[i] = normalizer_.normalize(data[i]); });
-    const auto measure = [this](const matrix_d& chunk) { return complexity(chunk); };
+    const complexity_measure measure = this->measure();
     if constexpr (requires { chunker_.fit(normalized, measure); }) chunker_.fit(normalized, measure);
 
     // Every (episode, window) pair, in episode order then window order.
@@ -141,7 +141,7 @@ class tokenizer {
   [[nodiscard]] std::vector<window> windows(const Eigen::Ref<const matrix_d>& episode) const {
     check_chunk(episode, "tokenizer::windows");
     const matrix_d normalized = normalizer_.normalize(episode);
-    return chunker_.windows(normalized, [this](const matrix_d& c) { return complexity(c); });
+    return chunker_.windows(normalized, measure());
   }
 
   /// The chunks of a raw episode (raw space, padded past the end by repeating the last action).
@@ -153,7 +153,7 @@ class tokenizer {
 
   /// Stable-FAST's complexity of a normalized chunk: the number of non-zero symbols after this tokenizer's own
   /// transform and quantizer (one DCT in the code base).
-  [[nodiscard]] index complexity(const matrix_d& normalized_chunk) const {
+  [[nodiscard]] index complexity(const Eigen::Ref<const matrix_d>& normalized_chunk) const {
     const matrix_d c = transform_.forward(normalized_chunk);
     if constexpr (detail::counts_nonzero<Q>) {
       return quantizer_.template count_nonzero<double>(c);
@@ -162,6 +162,20 @@ class tokenizer {
       return static_cast<index>((s.array() != symbol_type{}).count());
     }
   }
+
+  /// The complexity callable handed to the chunker: `m(chunk)` is complexity(chunk) (chunk: any H×D view, no
+  /// copy). A chunker that knows this tokenizer's transform and quantizer (complexity_targeted_chunker's fast path
+  /// for dct2 + scale_round) reads them through transform() and quantizer(); others just call it.
+  struct complexity_measure {
+    const tokenizer* self = nullptr;
+    [[nodiscard]] index operator()(const Eigen::Ref<const matrix_d>& normalized_chunk) const {
+      return self->complexity(normalized_chunk);
+    }
+    [[nodiscard]] const T& transform() const noexcept { return self->transform_; }
+    [[nodiscard]] const Q& quantizer() const noexcept { return self->quantizer_; }
+  };
+  /// This tokenizer's complexity measure (valid while the tokenizer lives).
+  [[nodiscard]] complexity_measure measure() const noexcept { return complexity_measure{this}; }
 
   // ---- encoding -----------------------------------------------------------------------------------------------
 
@@ -194,28 +208,27 @@ class tokenizer {
         return fail("tokenizer::decode: the code decodes to ", count, " symbols, expected a positive multiple of D = ",
                     d, " (", input.size(), " code values)");
       const index rows = count / d;
-      if (opt.horizon && rows != transform_.rows_for(*opt.horizon))
-        return fail("tokenizer::decode: the code decodes to ", rows, " coefficient rows (", count,
-                    " symbols), expected ", transform_.rows_for(*opt.horizon), " for horizon ", *opt.horizon);
-      const matrix_d coeffs =
-          quantizer_.dequantize(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d));
       const index natural = transform_.natural_length(rows);
-      return render(coeffs, opt.render_length.value_or(natural > 0 ? natural : default_horizon(opt)));
+      // A code whose length does not fix the chunk (truncated DCT, B-splines) must have the fixed row count.
+      const auto expected_horizon = opt.horizon ? opt.horizon : (natural == 0 ? std::optional(default_horizon(opt))
+                                                                               : std::nullopt);
+      if (expected_horizon && rows != transform_.rows_for(*expected_horizon))
+        return fail("tokenizer::decode: the code decodes to ", rows, " coefficient rows (", count,
+                    " symbols), expected ", transform_.rows_for(*expected_horizon), " for horizon ", *expected_horizon);
+      return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d),
+                                   opt.render_length.value_or(natural > 0 ? natural : *expected_horizon));
     }
     // reference / relaxed: lenient codec decode, then force the expected shape.
     const index h = default_horizon(opt);
     const index rows = transform_.rows_for(h);
     const auto want = static_cast<std::size_t>(rows * d);
     auto symbols = lenient_decode(input);
-    matrix_d coeffs;
-    if (!symbols || (opt.mode == decode_mode::reference && symbols.value().size() != want)) {
-      coeffs = matrix_d::Zero(rows, d);  // the reference's zeros: any failure gives zero coefficients
-    } else {
-      auto s = std::move(symbols).value();
-      s.resize(want, symbol_type{});  // relaxed: truncate or zero-pad
-      coeffs = quantizer_.dequantize(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d));
-    }
-    return render(coeffs, opt.render_length.value_or(h));
+    const index out_length = opt.render_length.value_or(h);
+    if (!symbols || (opt.mode == decode_mode::reference && symbols.value().size() != want))
+      return render(matrix_d::Zero(rows, d), out_length);  // the reference's zeros: any failure → zero coefficients
+    auto s = std::move(symbols).value();
+    s.resize(want, symbol_type{});  // relaxed: truncate or zero-pad the symbols
+    return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d), out_length);
   }
 
   /// try_decode, throwing decode_error with the reason.
@@ -351,6 +364,19 @@ class tokenizer {
 
   [[nodiscard]] matrix_d render(const matrix_d& coeffs, index length) const {
     return normalizer_.denormalize(transform_.inverse(coeffs, length));
+  }
+
+  // Symbols a codec accepted may still be invalid for the quantizer (e.g. bin 0 where OpenVLA's bins start at 1):
+  // its decode_error becomes the failure, so try_decode never throws on bad code.
+  [[nodiscard]] result<matrix_d> dequantize_and_render(const Eigen::Ref<const matrix<symbol_type>>& symbols,
+                                                       index length) const {
+    matrix_d coeffs;
+    try {
+      coeffs = quantizer_.dequantize(symbols);
+    } catch (const decode_error& e) {
+      return failure{e.what()};
+    }
+    return render(coeffs, length);
   }
 
   [[no_unique_address]] N normalizer_{};

@@ -38,10 +38,17 @@ TEST_CASE("every paradigm fits, encodes, decodes, saves and loads through any_to
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("a Hugging Face directory loads as fast-hf") {
+  const auto tok = acttok::any_tokenizer::load(std::filesystem::path(ACTTOK_FIXTURE_DIR) / "hf_acttok_small");
+  CHECK(tok.name() == "fast-hf");
+  CHECK(tok.is_discrete());
+  CHECK(tok.vocab_size() > 0);
+}
+
 TEST_CASE("any_tokenizer errors") {
   CHECK_THROWS_WITH_AS((void)acttok::any_tokenizer::make("fats"),
                        "any_tokenizer::make: unknown paradigm 'fats', expected one of fast, vq, binning, "
-                       "fourier-flow, bspline",
+                       "fourier-flow, bspline (or fast-hf, the Hugging Face compatible FAST)",
                        acttok::invalid_input);
   acttok::synthetic_options so;
   so.episodes = 3;
@@ -51,4 +58,25 @@ TEST_CASE("any_tokenizer errors") {
   CHECK_THROWS_WITH_AS((void)tok.decode(reals),
                        "any_tokenizer::decode: a continuous code was given to the fast tokenizer, which expects token ids",
                        acttok::decode_error);
+}
+
+TEST_CASE("try_decode never throws on bad code: wrong-length continuous codes and out-of-alphabet symbols") {
+  acttok::synthetic_options so;
+  so.episodes = 3;
+  const auto data = acttok::generate_synthetic(so).episodes;
+  auto fourier = acttok::make_fourier_flow({.horizon = 10, .keep = 5});
+  fourier.fit(data);
+  const std::vector<double> nine(9, 0.1);  // not a multiple of D = 7
+  CHECK_FALSE(fourier.try_decode(nine).has_value());
+  const std::vector<double> three_rows(21, 0.1);  // 3 coefficient rows, but K = 5 are kept
+  const auto r = fourier.try_decode(three_rows);
+  REQUIRE_FALSE(r.has_value());
+  CHECK(r.reason() == "tokenizer::decode: the code decodes to 3 coefficient rows (21 symbols), expected 5 for horizon 10");
+  auto bins = acttok::make_binning({.horizon = 2});
+  bins.fit(data);
+  // relaxed mode pads with symbol 0, which OpenVLA's bins (1..256) do not have: a failure, not an exception.
+  const std::vector<acttok::token_id> one(3, 5);
+  const auto padded = bins.try_decode(one, {.mode = acttok::decode_mode::relaxed});
+  CHECK_FALSE(padded.has_value());
+  CHECK(padded.reason().find("uniform_bins") != std::string::npos);
 }

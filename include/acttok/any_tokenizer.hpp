@@ -29,7 +29,7 @@ struct paradigm_options {
 class any_tokenizer {
  public:
   /// The paradigm names `make` accepts, in the comparison tool's order.
-  static constexpr std::string_view paradigm_names[] = {"fast", "vq", "binning", "fourier-flow",
+  static constexpr std::string_view paradigm_names[] = {"fast", "stable-fast", "vq", "binning", "fourier-flow",
                                                         "bspline"};
 
   /// Wraps a concrete tokenizer under a paradigm name.
@@ -159,6 +159,14 @@ class any_tokenizer {
 inline any_tokenizer any_tokenizer::make(std::string_view paradigm, const paradigm_options& o) {
   if (paradigm == "fast")
     return {"fast", make_fast({.horizon = o.horizon, .stride = o.stride, .scale = o.scale, .vocab_size = o.vocab_size})};
+  if (paradigm == "stable-fast") {
+    stable_fast_options so;
+    so.chunker.initial_length = o.horizon;
+    so.chunker.stride = o.stride;
+    so.scale = o.scale;
+    so.vocab_size = o.vocab_size;
+    return {"stable-fast", make_stable_fast(so)};
+  }
   if (paradigm == "vq") return {"vq", make_vq({.horizon = o.horizon, .stride = o.stride})};
   if (paradigm == "binning") return {"binning", make_binning({.horizon = o.horizon, .stride = o.stride})};
   if (paradigm == "fourier-flow")
@@ -192,6 +200,7 @@ inline any_tokenizer any_tokenizer::load(const std::filesystem::path& path) {
     }
   };
   if (auto t = attempt.template operator()<fast>("fast")) return *t;
+  if (auto t = attempt.template operator()<stable_fast>("stable-fast")) return *t;
   if (auto t = attempt.template operator()<vq>("vq")) return *t;
   if (auto t = attempt.template operator()<binning>("binning")) return *t;
   if (auto t = attempt.template operator()<fourier_flow>("fourier-flow")) return *t;

@@ -2,6 +2,7 @@
 // acttok: the paradigms of the field, each an alias of the one tokenizer template, with configured factories.
 #pragma once
 
+#include "acttok/chunk/complexity_targeted.hpp"
 #include "acttok/chunk/fixed.hpp"
 #include "acttok/codec/bpe.hpp"
 #include "acttok/codec/direct.hpp"
@@ -41,6 +42,27 @@ struct fast_options {
 [[nodiscard]] inline fast make_fast(const fast_options& o = {}) {
   return fast(quantile_normalizer(o.normalizer), fixed_chunker(o.horizon, o.stride), dct2{},
               scale_round(o.scale, o.symbols), bpe(bpe::options{o.vocab_size, o.min_frequency}));
+}
+
+// ---- Stable-FAST ----------------------------------------------------------------------------------------------
+
+/// Stable-FAST: FAST's transform, quantizer and BPE with variable-length chunks of constant complexity (the count
+/// of non-zero quantized DCT coefficients), Algorithm 1 of the paper.
+using stable_fast = tokenizer<quantile_normalizer, complexity_targeted_chunker, dct2, scale_round, bpe>;
+
+struct stable_fast_options {
+  complexity_targeted_chunker::options chunker{};  ///< initial length 10 (level 2), stride 1, calibrated target
+  double scale = 10.0;
+  std::int64_t vocab_size = 1024;
+  std::uint64_t min_frequency = 2;
+  quantile_normalizer::options normalizer{};
+  out_of_range symbols = out_of_range::error;
+};
+
+/// A Stable-FAST tokenizer ready to fit (fit calibrates the target complexity unless it is given).
+[[nodiscard]] inline stable_fast make_stable_fast(const stable_fast_options& o = {}) {
+  return stable_fast(quantile_normalizer(o.normalizer), complexity_targeted_chunker(o.chunker), dct2{},
+                     scale_round(o.scale, o.symbols), bpe(bpe::options{o.vocab_size, o.min_frequency}));
 }
 
 // ---- binning (OpenVLA / RT-2) ---------------------------------------------------------------------------------

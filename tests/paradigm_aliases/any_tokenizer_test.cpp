@@ -47,7 +47,7 @@ TEST_CASE("a Hugging Face directory loads as fast-hf") {
 
 TEST_CASE("any_tokenizer errors") {
   CHECK_THROWS_WITH_AS((void)acttok::any_tokenizer::make("fats"),
-                       "any_tokenizer::make: unknown paradigm 'fats', expected one of fast, vq, binning, "
+                       "any_tokenizer::make: unknown paradigm 'fats', expected one of fast, stable-fast, vq, binning, "
                        "fourier-flow, bspline (or fast-hf, the Hugging Face compatible FAST)",
                        acttok::invalid_input);
   acttok::synthetic_options so;

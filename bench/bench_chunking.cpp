@@ -1,0 +1,95 @@
+// SPDX-License-Identifier: Apache-2.0
+// acttok: complexity-targeted chunking (Stable-FAST Algorithm 1), the literal grow-and-recount algorithm against the
+// fast path, on each shared real dataset and level; both give the same windows (checked once per dataset here too).
+#include <benchmark/benchmark.h>
+
+#include "acttok/chunk/complexity_targeted.hpp"
+#include "acttok/codec/direct.hpp"
+#include "acttok/io/csv.hpp"
+#include "acttok/normalize/quantile.hpp"
+#include "acttok/tokenizer.hpp"
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+
+namespace {
+
+using acttok::complexity_level;
+using acttok::index;
+using acttok::matrix_d;
+
+// The tokenizer only provides the measure (its dct2 + scale_round); the codec is irrelevant to chunking.
+using measure_tokenizer = acttok::tokenizer<acttok::quantile_normalizer, acttok::complexity_targeted_chunker,
+                                            acttok::dct2, acttok::scale_round, acttok::direct>;
+
+const char* const kDatasets[] = {"bridge_octo_debug", "pusht", "robosuite_panda_osc", "unitree_g1_inspire_pick_bottle"};
+
+struct prepared {
+  measure_tokenizer tok;
+  acttok::dataset<double> normalized;  // quantile-normalized, as the tokenizer chunks them
+  index windows = 0;
+};
+
+// Fitted once per (dataset, level), or null when the dataset is absent.
+const prepared* prepare(const std::string& name, complexity_level level) {
+  static std::map<std::pair<std::string, int>, std::unique_ptr<prepared>> cache;
+  auto& slot = cache[{name, static_cast<int>(level)}];
+  if (slot) return slot.get();
+  const std::filesystem::path file = std::filesystem::path(ACTTOK_SHARED_DATA_DIR) / name / "actions.csv";
+  if (!std::filesystem::is_regular_file(file)) return nullptr;
+  const auto data = acttok::read_csv(file);
+  slot = std::make_unique<prepared>();
+  slot->tok = measure_tokenizer(acttok::quantile_normalizer{}, acttok::complexity_targeted_chunker::at_level(level),
+                                acttok::dct2{}, acttok::scale_round{}, acttok::direct{});
+  slot->tok.fit(data.episodes);
+  for (const auto& e : data.episodes) slot->normalized.push_back(slot->tok.normalizer().normalize(e));
+  for (const auto& e : slot->normalized) slot->windows += static_cast<index>(slot->tok.chunker().starts(e.rows()).size());
+  return slot.get();
+}
+
+// range(0): dataset index, range(1): level; `fast` picks the path.
+void run(benchmark::State& state, bool fast) {
+  const std::string name = kDatasets[state.range(0)];
+  const auto level = static_cast<complexity_level>(state.range(1));
+  const prepared* p = prepare(name, level);
+  if (p == nullptr) {
+    state.SkipWithError(("skipped: shared dataset " + name + " is absent").c_str());
+    return;
+  }
+  const auto& k = p->tok.chunker();
+  const auto naive_measure = [&](const matrix_d& c) { return p->tok.complexity(c); };
+  static std::map<std::pair<std::string, int>, bool> checked;
+  if (!checked[{name, static_cast<int>(level)}]) {
+    for (const auto& e : p->normalized)
+      if (k.windows(e, p->tok.measure()) != acttok::detail::naive_targeted_windows(k, e, naive_measure)) {
+        state.SkipWithError("fast and naive windows differ");
+        return;
+      }
+    checked[{name, static_cast<int>(level)}] = true;
+  }
+  for (auto _ : state) {
+    for (const auto& e : p->normalized) {
+      if (fast) benchmark::DoNotOptimize(k.windows(e, p->tok.measure()));
+      else benchmark::DoNotOptimize(acttok::detail::naive_targeted_windows(k, e, naive_measure));
+    }
+  }
+  state.SetLabel(name + " level " + std::to_string(state.range(1)) + " C=" + std::to_string(*k.target()));
+  state.counters["chunks/s"] = benchmark::Counter(static_cast<double>(p->windows) * static_cast<double>(state.iterations()),
+                                                  benchmark::Counter::kIsRate);
+}
+
+void BM_ChunkNaive(benchmark::State& state) { run(state, false); }
+void BM_ChunkFast(benchmark::State& state) { run(state, true); }
+
+void datasets_and_levels(benchmark::internal::Benchmark* b) {
+  for (int d = 0; d < 4; ++d)
+    for (int level : {1, 2, 3, 4}) b->Args({d, level});
+  b->Unit(benchmark::kMillisecond);
+}
+
+}  // namespace
+
+BENCHMARK(BM_ChunkNaive)->Apply(datasets_and_levels);
+BENCHMARK(BM_ChunkFast)->Apply(datasets_and_levels);

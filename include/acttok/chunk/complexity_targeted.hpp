@@ -75,11 +75,14 @@ enum class chunk_starts {
 ///   10, 30, 50), so 4× leaves room for slow stretches, while bounding both the work per start (the grow loop is
 ///   O(max_length³·D) in the worst case) and what a decoder must accept.
 ///
-/// Speed: with the tokenizer's measure for `dct2` + `scale_round`, `windows` and `fit` skip lengths whose
-/// complexity provably stays below C (an energy bound from the DCT-II's diagonalisation of the second-difference
-/// operator), and count the rest coefficient row by row without copies, stopping once the remaining rows are
-/// provably zero; any coefficient too close to a rounding boundary is recounted with the measure itself. The
-/// result is identical to the literal algorithm (`detail::naive_targeted_windows`), which any other measure uses.
+/// Speed: with the tokenizer's measure for `dct2` + `scale_round` (tokenizer::measure()), `windows` and `fit` skip
+/// the lengths whose complexity provably stays below C (an energy bound from the DCT-II's diagonalisation of the
+/// second-difference operator, monotone in H, so a few evaluations per start cover all short lengths), and count
+/// the rest without copying windows: the mean row from prefix sums, then coefficient rows one by one until the
+/// remaining rows are provably zero; windows that need most rows (noise) go to the measure's own vectorized DCT.
+/// A coefficient too close to a rounding boundary to decide is recounted by the measure. The windows are identical
+/// to the literal algorithm's (`detail::naive_targeted_windows`, which any other measure uses); bench_chunking
+/// measures both (about 2–4× at level 2 on the shared data against the AVX-512 DCT the literal algorithm calls).
 /// @see Stable-FAST (papers/stable-fast.txt) §4, Algorithm 1, Appendix D
 class complexity_targeted_chunker {
  public:

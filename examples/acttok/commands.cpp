@@ -1,0 +1,368 @@
+// SPDX-License-Identifier: Apache-2.0
+// acttok tool: `fit`, `encode`, `decode` and `stats`.
+#include "commands.hpp"
+
+#include "common.hpp"
+
+#include <acttok/chunk/fixed.hpp>
+#include <acttok/io/csv.hpp>
+#include <acttok/metrics/smoothness.hpp>
+#include <acttok/metrics/token_stats.hpp>
+#include <acttok/normalize/quantile.hpp>
+#include <acttok/report/progress.hpp>
+#include <acttok/report/table.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace acttok::tool {
+namespace {
+
+// ---- fit ------------------------------------------------------------------------------------------------------
+
+struct fit_cli {
+  std::string paradigm;
+  std::optional<std::string> data;
+  synthetic_choice synth;
+  std::string out;
+  index horizon = 10;
+  index stride = 1;
+  std::int64_t vocab_size = 1024;
+  double scale = 10.0;
+  unsigned threads = 0;
+};
+
+void run_fit(const fit_cli& o) {
+  // fast-hf (the Hugging Face compatible FAST) is fit-only: compare measures the native paradigms.
+  const auto names = o.paradigm == "fast-hf" ? std::vector<std::string>{"fast-hf"} : parse_paradigms(o.paradigm);
+  if (names.size() != 1) throw usage_error("--paradigm: expected one paradigm, got " + std::to_string(names.size()));
+  const labeled_dataset data = load_dataset(o.data, o.synth);
+  paradigm_options po;
+  po.horizon = o.horizon;
+  po.stride = o.stride;
+  po.vocab_size = o.vocab_size;
+  po.scale = o.scale;
+  any_tokenizer tok = any_tokenizer::make(names.front(), po);
+  const stopwatch sw;
+  {
+    report::progress_bar bar("fit " + names.front(), 1);
+    bar.set_status("fitting on " + data.name);
+    tok.fit(data.episodes, fit_options{o.threads});
+    bar.advance();
+  }
+  const double seconds = sw.seconds();
+  tok.save(o.out);
+  std::size_t chunks = 0;
+  for (const auto& e : data.episodes) chunks += tok.windows(e).size();
+  std::cout << "fitted " << tok.name() << " on " << data.name << " (" << data.episodes.size() << " episodes, "
+            << data.steps() << " steps, " << data.dims() << " dims): " << chunks << " training chunks, "
+            << (tok.is_discrete() ? "vocabulary " + std::to_string(tok.vocab_size()) : std::string("continuous code"))
+            << ", " << report::format_fixed(seconds, 2) << " s; saved " << o.out << "\n";
+}
+
+// ---- encode ---------------------------------------------------------------------------------------------------
+
+struct encode_cli {
+  std::string tokenizer;
+  std::string data;
+  std::optional<index> horizon;
+  std::optional<index> stride;
+};
+
+void run_encode(const encode_cli& o) {
+  const any_tokenizer tok = load_tokenizer(o.tokenizer);
+  const labeled_dataset data = load_dataset(o.data);
+  if (tok.dims() > 0 && data.dims() != tok.dims())
+    detail::raise<invalid_input>("encode: ", o.data, " has ", data.dims(), " action dimensions, but the tokenizer ",
+                                 o.tokenizer, " was fitted on ", tok.dims());
+  const index h = o.horizon.value_or(tok.max_length());
+  const index s = o.stride.value_or(h);
+  const fixed_chunker chunker(h, s);  // chunk exactly as asked, whatever chunker the tokenizer trained with
+  std::string out;
+  std::size_t chunks = 0;
+  for (const auto& e : data.episodes) chunks += chunker.windows(e.rows()).size();
+  report::progress_bar bar("encode", chunks);
+  for (std::size_t k = 0; k < data.episodes.size(); ++k) {
+    const matrix_d& e = data.episodes[k];
+    for (const window w : chunker.windows(e.rows())) {
+      try {
+        out += code_to_json(tok.encode(extract_window<double>(e, w)));
+      } catch (const acttok::error& err) {
+        detail::raise<invalid_input>("encode: ", o.data, ": episode ", k, ", chunk at step ", w.start, ": ", err.what());
+      }
+      out += '\n';
+      if (out.size() > (1U << 16)) {  // stream in blocks: large files must not sit in memory twice
+        std::fwrite(out.data(), 1, out.size(), stdout);
+        out.clear();
+      }
+      bar.advance();
+    }
+  }
+  std::fwrite(out.data(), 1, out.size(), stdout);
+  std::fflush(stdout);
+}
+
+// ---- decode ---------------------------------------------------------------------------------------------------
+
+struct decode_cli {
+  std::string tokenizer;
+  std::optional<index> horizon;
+  std::optional<index> dims;
+};
+
+void run_decode(const decode_cli& o) {
+  const any_tokenizer tok = load_tokenizer(o.tokenizer);
+  decode_options opt;
+  opt.horizon = o.horizon;
+  opt.dims = o.dims;
+  const index d = o.dims.value_or(tok.dims());
+  if (d < 1)
+    throw usage_error("decode: the tokenizer " + o.tokenizer + " accepts any action dimension; pass --dims D");
+  std::string out = "episode,t";
+  for (index c = 0; c < d; ++c) out += ",a" + std::to_string(c);
+  out += '\n';
+  std::string line;
+  std::size_t line_number = 0, chunk = 0;
+  std::array<char, 40> buf{};
+  while (std::getline(std::cin, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;  // blank lines separate nothing
+    const any_code code = code_from_json(line, line_number, tok.is_discrete());
+    auto res = tok.try_decode(code, opt);
+    if (!res) detail::raise<decode_error>("decode: stdin line ", line_number, ": ", res.reason());
+    const matrix_d& m = res.value();
+    for (index t = 0; t < m.rows(); ++t) {
+      out += std::to_string(chunk) + "," + std::to_string(t);
+      for (index c = 0; c < m.cols(); ++c) {
+        out += ',';
+        out.append(buf.data(), detail::format_python_repr(m(t, c), buf.data()));
+      }
+      out += '\n';
+    }
+    ++chunk;
+    if (out.size() > (1U << 16)) {
+      std::fwrite(out.data(), 1, out.size(), stdout);
+      out.clear();
+    }
+  }
+  std::fwrite(out.data(), 1, out.size(), stdout);
+  std::fflush(stdout);
+}
+
+// ---- stats ----------------------------------------------------------------------------------------------------
+
+struct stats_cli {
+  std::optional<std::string> data;
+  synthetic_choice synth;
+  std::optional<std::string> json_path;
+};
+
+void run_stats(const stats_cli& o) {
+  const labeled_dataset data = load_dataset(o.data, o.synth);
+  const auto dims = static_cast<std::size_t>(data.dims());
+  std::vector<double> lengths;
+  for (const auto& e : data.episodes) lengths.push_back(static_cast<double>(e.rows()));
+  // Smoothness in raw units and in the quantile-normalized space compare (the latter is what compare reports).
+  quantile_normalizer norm;
+  norm.fit(data.episodes);
+  std::vector<matrix_d> raw4, norm4;
+  for (const auto& e : data.episodes)
+    if (e.rows() >= 4) {
+      raw4.push_back(e);
+      norm4.push_back(norm.normalize(e));
+    }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double avi_raw = raw4.empty() ? nan : task_complexity(raw4, smoothness_metric::a_vi);
+  const double aai_raw = raw4.empty() ? nan : task_complexity(raw4, smoothness_metric::a_ai);
+  const double avi_norm = norm4.empty() ? nan : task_complexity(norm4, smoothness_metric::a_vi);
+  const double aai_norm = norm4.empty() ? nan : task_complexity(norm4, smoothness_metric::a_ai);
+
+  report::text_table t({"dim", "column", "min", "max", "mean", "std", "q01", "q99", "A-VI"});
+  nlohmann::json jdims = nlohmann::json::array();
+  std::vector<double> column;
+  for (std::size_t c = 0; c < dims; ++c) {
+    column.clear();
+    double avi_sum = 0;
+    std::size_t avi_count = 0;
+    for (const auto& e : data.episodes) {
+      for (index r = 0; r < e.rows(); ++r) column.push_back(e(r, static_cast<index>(c)));
+      if (e.rows() >= 3) {
+        avi_sum += a_vi(matrix_d(e.col(static_cast<index>(c))));
+        ++avi_count;
+      }
+    }
+    const double avi = avi_count == 0 ? nan : avi_sum / static_cast<double>(avi_count);
+    double mean = 0, var = 0;
+    for (const double v : column) mean += v;
+    mean /= static_cast<double>(column.size());
+    for (const double v : column) var += (v - mean) * (v - mean);
+    const double sd = std::sqrt(var / static_cast<double>(column.size()));
+    const auto [mn, mx] = std::minmax_element(column.begin(), column.end());
+    const double q01 = percentile(column, 1.0), q99 = percentile(column, 99.0);
+    t.add_row({std::to_string(c), data.columns[c], report::format_sig(*mn, 4), report::format_sig(*mx, 4),
+               report::format_sig(mean, 4), report::format_sig(sd, 3), report::format_sig(q01, 4),
+               report::format_sig(q99, 4), report::format_sig(avi, 3)});
+    jdims.push_back({{"column", data.columns[c]}, {"min", *mn}, {"max", *mx}, {"mean", mean}, {"std", sd},
+                     {"q01", q01}, {"q99", q99}, {"a_vi", std::isfinite(avi) ? nlohmann::json(avi) : nlohmann::json()}});
+  }
+  const auto [lmin, lmax] = std::minmax_element(lengths.begin(), lengths.end());
+  double lmean = 0;
+  for (const double l : lengths) lmean += l;
+  lmean /= static_cast<double>(lengths.size());
+  std::cout << "acttok stats: " << data.name << " (" << dataset_source(o.data, o.synth) << ")\n"
+            << "  episodes " << data.episodes.size() << ", steps " << data.steps() << ", dims " << dims
+            << "; episode length min " << *lmin << ", mean " << report::format_fixed(lmean, 1) << ", max " << *lmax
+            << "\n"
+            << "  A-VI " << report::format_sig(avi_raw, 3) << ", A-AI " << report::format_sig(aai_raw, 3)
+            << " (raw units); A-VI " << report::format_sig(avi_norm, 3) << ", A-AI " << report::format_sig(aai_norm, 3)
+            << " (quantile-normalized); mean over the " << raw4.size() << " episodes with at least 4 steps\n\n"
+            << t.render();
+  if (o.json_path) {
+    const auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+    nlohmann::json j = {{"dataset",
+                         {{"name", data.name},
+                          {"source", dataset_source(o.data, o.synth)},
+                          {"episodes", data.episodes.size()},
+                          {"steps", data.steps()},
+                          {"dims", dims}}},
+                        {"episode_length", {{"min", *lmin}, {"mean", lmean}, {"max", *lmax}}},
+                        {"a_vi", num(avi_raw)},
+                        {"a_ai", num(aai_raw)},
+                        {"a_vi_normalized", num(avi_norm)},
+                        {"a_ai_normalized", num(aai_norm)},
+                        {"columns", jdims}};
+    write_text_file(*o.json_path, j.dump(2) + "\n", "stats --json");
+    std::cout << "wrote " << *o.json_path << "\n";
+  }
+}
+
+// ---- Hugging Face files ---------------------------------------------------------------------------------------
+
+struct export_cli {
+  std::string tokenizer;
+  std::string out;
+};
+
+void run_export_hf(const export_cli& o) {
+  const any_tokenizer tok = load_tokenizer(o.tokenizer);
+  const fast_hf* hf = tok.get<fast_hf>();
+  if (hf == nullptr)
+    detail::raise<invalid_input>("export-hf: ", o.tokenizer, " is a ", tok.name(),
+                                 " tokenizer; only the Hugging Face compatible FAST has Hugging Face files (fit one "
+                                 "with `acttok fit --paradigm fast-hf`, or import one with import-hf)");
+  export_hf(*hf, o.out);
+  std::cout << "wrote " << o.out << "/tokenizer.json, processor_config.json, tokenizer_config.json\n";
+}
+
+struct import_cli {
+  std::string dir;
+  std::string out;
+};
+
+void run_import_hf(const import_cli& o) {
+  if (!std::filesystem::is_directory(o.dir))
+    detail::raise<format_error>("import-hf: ", o.dir, " is not a directory (expected one holding tokenizer.json and "
+                                "processor_config.json)");
+  const any_tokenizer tok = load_tokenizer(o.dir);
+  tok.save(o.out);
+  std::cout << "imported " << o.dir << " (" << tok.name() << ", vocabulary " << tok.vocab_size() << ", "
+            << (tok.dims() > 0 ? std::to_string(tok.dims()) + " dims" : std::string("any action dimension"))
+            << "); saved " << o.out << "\n";
+}
+
+}  // namespace
+
+void add_hf_commands(CLI::App& app) {
+  auto e = std::make_shared<export_cli>();
+  CLI::App* ex = app.add_subcommand(
+      "export-hf", "Write a fast-hf tokenizer as a Hugging Face FAST directory (tokenizer.json, processor_config.json)");
+  ex->add_option("--tokenizer", e->tokenizer, "A fast-hf acttok tokenizer file (or a Hugging Face directory)")
+      ->required();
+  ex->add_option("--out", e->out, "Directory to write (created if missing)")->required();
+  ex->callback([e] { run_export_hf(*e); });
+
+  auto i = std::make_shared<import_cli>();
+  CLI::App* im = app.add_subcommand("import-hf", "Read a Hugging Face FAST directory and save it as an acttok file");
+  im->add_option("dir", i->dir, "Directory holding tokenizer.json and processor_config.json")->required();
+  im->add_option("--out", i->out, "acttok tokenizer file to write")->required();
+  im->callback([i] { run_import_hf(*i); });
+}
+
+void add_fit_command(CLI::App& app) {
+  auto o = std::make_shared<fit_cli>();
+  CLI::App* cmd = app.add_subcommand("fit", "Fit one paradigm on a dataset and save the tokenizer file");
+  cmd->add_option("--paradigm", o->paradigm,
+                  "fast, stable-fast, vq, binning, fourier-flow, bspline, or fast-hf (the Hugging Face compatible "
+                  "FAST, for export-hf)")
+      ->required();
+  cmd->add_option("--data", o->data, "Dataset file (.csv, .npy, .npz, .h5/.hdf5); default: built-in synthetic data");
+  cmd->add_option("--synthetic", o->synth.preset, "Built-in dataset preset when there is no --data: 7d or 14d")
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "Where to save the fitted tokenizer (JSON)")->required();
+  cmd->add_option("--horizon", o->horizon, "Chunk length H")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--stride", o->stride, "Training windows start every S steps")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--vocab-size", o->vocab_size, "BPE vocabulary (fast, stable-fast)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--scale", o->scale, "DCT coefficient scale gamma (fast, stable-fast)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--threads", o->threads, "Threads (0: all cores)")->capture_default_str();
+  cmd->callback([o] { run_fit(*o); });
+}
+
+void add_encode_command(CLI::App& app) {
+  auto o = std::make_shared<encode_cli>();
+  CLI::App* cmd = app.add_subcommand(
+      "encode", "Encode the chunks of a dataset: one JSON array of token ids (or reals) per chunk per line");
+  cmd->add_option("--tokenizer", o->tokenizer, "An acttok tokenizer file or a Hugging Face FAST directory")
+      ->required();
+  cmd->add_option("--data", o->data, "Dataset file (.csv, .npy, .npz, .h5/.hdf5), used as given")->required();
+  cmd->add_option("--horizon", o->horizon, "Chunk length H (default: the tokenizer's)")->check(CLI::PositiveNumber);
+  cmd->add_option("--stride", o->stride, "Chunks start every S steps (default: H)")->check(CLI::PositiveNumber);
+  cmd->callback([o] { run_encode(*o); });
+}
+
+void add_decode_command(CLI::App& app) {
+  auto o = std::make_shared<decode_cli>();
+  CLI::App* cmd = app.add_subcommand(
+      "decode", "Decode JSON arrays (one per line, as encode prints them) from stdin into CSV on stdout; each chunk "
+                "is one episode of the CSV");
+  cmd->add_option("--tokenizer", o->tokenizer, "An acttok tokenizer file or a Hugging Face FAST directory")
+      ->required();
+  cmd->add_option("--horizon", o->horizon,
+                  "Expected chunk length H: a code of another length is an error (default: the length each code "
+                  "implies)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--dims", o->dims, "Action dimension, for a tokenizer that accepts any (Hugging Face, action_dim null)")
+      ->check(CLI::PositiveNumber);
+  cmd->callback([o] { run_decode(*o); });
+}
+
+void add_stats_command(CLI::App& app) {
+  auto o = std::make_shared<stats_cli>();
+  CLI::App* cmd = app.add_subcommand("stats", "Summarize a dataset: episodes, steps, dims, per-dimension ranges, "
+                                              "A-VI / A-AI");
+  cmd->add_option("--data", o->data, "Dataset file (.csv, .npy, .npz, .h5/.hdf5); default: built-in synthetic data");
+  cmd->add_option("--synthetic", o->synth.preset, "Built-in dataset preset when there is no --data: 7d or 14d")
+      ->capture_default_str();
+  cmd->add_option("--json", o->json_path, "Also write the summary as JSON to this file");
+  cmd->callback([o] { run_stats(*o); });
+}
+
+}  // namespace acttok::tool

@@ -1,0 +1,38 @@
+# SPDX-License-Identifier: Apache-2.0
+# Runs the acttok tool once and checks its exit code and output. Invoked by the tool.* ctest tests:
+#   cmake -DTOOL=<acttok> -DARGS=a|b|c -DEXIT=<code> [-DSTDOUT=<regex>] [-DSTDERR=<regex>] [-DNOT_STDOUT=<regex>]
+#         [-DINPUT=<file for stdin>] [-DOUTPUT=<file to save stdout>] -P run_tool.cmake
+# Arguments are '|'-separated because ctest passes one string. A failing run (EXIT != 0) must print exactly one
+# line on stderr and nothing that looks like a crash (a stack trace, "terminate called", an abort).
+string(REPLACE "|" ";" args "${ARGS}")
+set(extra)
+if(INPUT)
+  list(APPEND extra INPUT_FILE ${INPUT})
+endif()
+execute_process(COMMAND ${TOOL} ${args} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err ${extra})
+if(OUTPUT)
+  file(WRITE ${OUTPUT} "${out}")
+endif()
+set(report "command: ${TOOL} ${args}\nexit code: ${rc}\n--- stdout ---\n${out}\n--- stderr ---\n${err}")
+if(NOT "${rc}" STREQUAL "${EXIT}")
+  message(FATAL_ERROR "expected exit code ${EXIT}\n${report}")
+endif()
+if(DEFINED STDOUT AND NOT "${STDOUT}" STREQUAL "" AND NOT "${out}" MATCHES "${STDOUT}")
+  message(FATAL_ERROR "stdout does not match '${STDOUT}'\n${report}")
+endif()
+if(DEFINED NOT_STDOUT AND NOT "${NOT_STDOUT}" STREQUAL "" AND "${out}" MATCHES "${NOT_STDOUT}")
+  message(FATAL_ERROR "stdout matches '${NOT_STDOUT}' but must not\n${report}")
+endif()
+if(DEFINED STDERR AND NOT "${STDERR}" STREQUAL "" AND NOT "${err}" MATCHES "${STDERR}")
+  message(FATAL_ERROR "stderr does not match '${STDERR}'\n${report}")
+endif()
+if(NOT "${EXIT}" STREQUAL "0")
+  string(REGEX MATCHALL "\n" newlines "${err}")
+  list(LENGTH newlines lines)
+  if(NOT lines EQUAL 1 OR NOT "${err}" MATCHES "\n$")
+    message(FATAL_ERROR "expected exactly one line on stderr, got ${lines}\n${report}")
+  endif()
+  if("${err}" MATCHES "terminate called|Aborted|core dumped|what\\(\\)")
+    message(FATAL_ERROR "the tool crashed instead of reporting the error\n${report}")
+  endif()
+endif()

@@ -56,3 +56,9 @@ set_tests_properties(consumer.find_package PROPERTIES FIXTURES_REQUIRED acttok_i
 if(ACTTOK_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+
+# The README's first program runs and reconstructs its chunk.
+if(ACTTOK_BUILD_EXAMPLES)
+  add_test(NAME example.quickstart COMMAND acttok_quickstart WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(example.quickstart PROPERTIES PASS_REGULAR_EXPRESSION "tokens for 70 values; max \\|error\\| 0\\.")
+endif()

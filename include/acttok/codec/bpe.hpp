@@ -97,7 +97,9 @@ class bpe {
   /// @throws invalid_input  if the codec is not fitted, or a symbol lies outside the fitted [lo, hi]
   [[nodiscard]] std::vector<token_id> encode(std::span<const symbol> symbols) const {
     if (!alphabet_) detail::raise<invalid_input>("bpe::encode: the codec is not fitted; call fit or from_json first");
-    std::vector<token_id> base(symbols.size());
+    // per-thread scratch for the base ids: one allocation fewer per chunk (the engine reuses its own buffers too)
+    thread_local std::vector<token_id> base;
+    base.resize(symbols.size());
     for (std::size_t i = 0; i < symbols.size(); ++i) {
       if (!alphabet_->contains(symbols[i])) [[unlikely]]
         detail::raise<invalid_input>("bpe::encode: symbol ", symbols[i], " at position ", i, " is outside the alphabet [",
@@ -115,13 +117,18 @@ class bpe {
   [[nodiscard]] result<std::vector<symbol>> try_decode(std::span<const token_id> code) const {
     if (!alphabet_) return fail("bpe::decode: the codec is not fitted; call fit or from_json first");
     const std::int64_t v = model_.vocab_size();
-    std::vector<symbol> out;
-    out.reserve(code.size() * 2);
+    // validate and size in one pass, then write every expansion straight into place
+    std::size_t total = 0;
     for (std::size_t i = 0; i < code.size(); ++i) {
       if (code[i] < 0 || code[i] >= v) [[unlikely]]
         return fail("bpe::decode: token ", code[i], " at position ", i, " is outside the vocabulary [0, ", v, ")");
-      for (const token_id b : model_.expansion(code[i])) out.push_back(b + alphabet_->lo);
+      total += model_.expansion(code[i]).size();
     }
+    std::vector<symbol> out(total);
+    const symbol lo = alphabet_->lo;
+    symbol* at = out.data();
+    for (const token_id t : code)
+      for (const token_id b : model_.expansion(t)) *at++ = b + lo;
     return out;
   }
 

@@ -196,8 +196,9 @@ class hf_bpe {
   ///         (U+D800..U+DFFF) or beyond U+10FFFF
   [[nodiscard]] std::vector<token_id> encode(std::span<const symbol> symbols) const {
     std::vector<token_id> out;
-    std::vector<char32_t> text;
-    text.reserve(symbols.size());
+    out.reserve(symbols.size());
+    thread_local std::vector<char32_t> text;  // per-thread scratch, reused across chunks
+    text.clear();
     to_code_points(symbols, text, "hf_bpe::encode", std::nullopt);
     encode_code_points(text, out);
     return out;
@@ -382,8 +383,9 @@ class hf_bpe {
   }
 
   void encode_code_points(std::span<const char32_t> text, std::vector<token_id>& out) const {
-    std::vector<token_id> base, merged;
-    std::string piece_string;
+    // per-thread scratch reused across pieces and chunks (the engine's encode keeps its own)
+    thread_local std::vector<token_id> base, merged;
+    thread_local std::string piece_string;
     hf::split_gpt2(text, [&](std::size_t first, std::size_t last) {
       base.clear();
       for (std::size_t k = first; k < last; ++k) {

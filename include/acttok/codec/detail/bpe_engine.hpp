@@ -2,20 +2,23 @@
 // acttok: byte-pair-encoding engine over integer ids: HF-exact training (fast) and rank-ordered encoding.
 #pragma once
 
-#include "acttok/core/error.hpp"
-#include "acttok/core/types.hpp"
-
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <exception>
 #include <functional>
 #include <limits>
 #include <memory>
+#include <new>
 #include <span>
+#include <stdexcept>
 #include <thread>
 #include <utility>
 #include <vector>
+
+#include "acttok/core/error.hpp"
+#include "acttok/core/types.hpp"
 
 namespace acttok::detail {
 
@@ -40,6 +43,16 @@ struct bpe_train_options {
   std::size_t max_token_length = 0;  // HF BpeTrainer max_token_length semantics; 0 = unlimited
   unsigned threads = 0;              // 0 = std::thread::hardware_concurrency()
 };
+
+/// Hint that `p` is read soon. The trainer's lists visit positions scattered over the word array, and the loads
+/// are independent, so fetching a few iterations ahead overlaps the cache misses.
+inline void prefetch(const void* p) noexcept {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(p);
+#else
+  (void)p;
+#endif
+}
 
 /// Key of the ordered pair (left, right): left in the high half, so key order is (left, right) order.
 [[nodiscard]] constexpr std::uint64_t bpe_pair_key(token_id left, token_id right) noexcept {
@@ -186,23 +199,26 @@ class bpe_vocab {
     const std::size_t len = length(l) + length(r);
     if (len > max_token_expansion || data_.size() + len > max_total_expansion)
       raise<format_error>("bpe_model: merge (", l, ", ", r, ") makes a token of ", len,
-                          " base symbols; token expansions are limited to ", max_token_expansion,
-                          " symbols and ", max_total_expansion, " in total");
+                          " base symbols; token expansions are limited to ", max_token_expansion, " symbols and ",
+                          max_total_expansion, " in total");
     const auto id = static_cast<token_id>(hashes_.size());
     const std::uint64_t h = concat_hash(l, r);
     const std::uint64_t p = powers_[static_cast<std::size_t>(l)] * powers_[static_cast<std::size_t>(r)];
     // copy through indices: `data_` may reallocate while appending
     const std::size_t lb = offsets_[static_cast<std::size_t>(l)], rb = offsets_[static_cast<std::size_t>(r)];
     const std::size_t ll = length(l), rl = length(r);
-    data_.reserve(data_.size() + len);
+    // geometric growth: an exact reserve would copy every expansion on every merge (quadratic in the vocab)
+    if (data_.capacity() < data_.size() + len) data_.reserve(std::max(data_.size() + len, 2 * data_.capacity()));
     for (std::size_t i = 0; i < ll; ++i) data_.push_back(data_[lb + i]);
     for (std::size_t i = 0; i < rl; ++i) data_.push_back(data_[rb + i]);
     offsets_.push_back(data_.size());
     hashes_.push_back(h);
     powers_.push_back(p);
     ++merged_;
-    if (2 * merged_ > table_.size()) rebuild_table(table_.empty() ? 64 : 2 * table_.size());
-    else insert_table(id);
+    if (2 * merged_ > table_.size())
+      rebuild_table(table_.empty() ? 64 : 2 * table_.size());
+    else
+      insert_table(id);
     return id;
   }
 
@@ -222,7 +238,8 @@ class bpe_vocab {
   }
   [[nodiscard]] bool equals_concat(token_id t, token_id l, token_id r) const noexcept {
     const auto et = expansion(t), el = expansion(l), er = expansion(r);
-    return std::equal(el.begin(), el.end(), et.begin()) && std::equal(er.begin(), er.end(), et.begin() + static_cast<std::ptrdiff_t>(el.size()));
+    return std::equal(el.begin(), el.end(), et.begin()) &&
+           std::equal(er.begin(), er.end(), et.begin() + static_cast<std::ptrdiff_t>(el.size()));
   }
   void insert_table(token_id t) {
     std::size_t i = slot(hashes_[static_cast<std::size_t>(t)]);
@@ -313,15 +330,22 @@ class bpe_model {
       return;
     }
     constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
-    std::vector<token_id> sym(base.begin(), base.end());
-    std::vector<std::uint32_t> next(n), prev(n);
+    // Per-thread scratch: encode runs once per chunk, and allocating four arrays each time costs more than the
+    // merging itself on chunks of a few dozen symbols.
+    thread_local encode_scratch scratch;
+    std::vector<token_id>& sym = scratch.sym;
+    std::vector<std::uint32_t>& next = scratch.next;
+    std::vector<std::uint32_t>& prev = scratch.prev;
+    std::vector<std::uint64_t>& heap = scratch.heap;
+    sym.assign(base.begin(), base.end());
+    next.resize(n);
+    prev.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
       next[i] = i + 1 < n ? static_cast<std::uint32_t>(i + 1) : none;
       prev[i] = i > 0 ? static_cast<std::uint32_t>(i - 1) : none;
     }
     // heap key = rank << 32 | position: the smallest key is the lowest rank, then the leftmost position
-    std::vector<std::uint64_t> heap;
-    heap.reserve(n);
+    heap.clear();
     auto push = [&](std::uint32_t pos) {
       const std::uint32_t r = rank(sym[pos], sym[next[pos]]);
       if (r != bpe_pair_table::npos) {
@@ -368,28 +392,315 @@ class bpe_model {
   }
 
  private:
+  struct encode_scratch {
+    std::vector<token_id> sym;
+    std::vector<std::uint32_t> next, prev;
+    std::vector<std::uint64_t> heap;
+  };
+
   std::int32_t alphabet_size_ = 0;
   std::vector<bpe_merge> merges_;
   bpe_vocab vocab_;
   bpe_pair_table ranks_;  // pair -> rank of its last entry
 };
 
+/// Node layouts of the trainer's word array. All words live in one global array of nodes; a node holds its symbol
+/// (or "absorbed") and a link: for a live node the next live position of its word (or none at the word's end); for
+/// an absorbed node that ends a merged span, the span's first position (a back link that replaces a prev array).
+/// Wide nodes (8 bytes) take any id and word length.
+struct bpe_wide_nodes {
+  static constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+  struct node {
+    token_id sym;        // -1 once absorbed
+    std::uint32_t link;  // absolute position
+  };
+  [[nodiscard]] static token_id sym(node n) noexcept { return n.sym; }
+  [[nodiscard]] static std::uint32_t next(node n, std::uint32_t) noexcept { return n.link; }
+  [[nodiscard]] static std::uint32_t back(node n, std::uint32_t) noexcept { return n.link; }
+  [[nodiscard]] static node live(token_id s, std::uint32_t, std::uint32_t next) noexcept { return {s, next}; }
+  static void absorb(node& n) noexcept { n.sym = -1; }
+  static void set_back(node& n, std::uint32_t, std::uint32_t start) noexcept { n.link = start; }
+};
+
+/// Narrow nodes (4 bytes, half the memory of the largest structure): ids below 65535 and words of at most 65536
+/// symbols, since links are distances within a word (0 = none; a live node's successor is never itself).
+struct bpe_narrow_nodes {
+  static constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+  static constexpr std::uint16_t dead = 0xFFFF;
+  static constexpr std::int64_t max_ids = 0xFFFF;        // ids [0, 65535)
+  static constexpr std::size_t max_word_length = 65536;  // distances up to 65535
+  struct node {
+    std::uint16_t sym;
+    std::uint16_t link;
+  };
+  [[nodiscard]] static token_id sym(node n) noexcept { return n.sym == dead ? -1 : static_cast<token_id>(n.sym); }
+  [[nodiscard]] static std::uint32_t next(node n, std::uint32_t g) noexcept { return n.link == 0 ? none : g + n.link; }
+  [[nodiscard]] static std::uint32_t back(node n, std::uint32_t g) noexcept { return g - n.link; }
+  [[nodiscard]] static node live(token_id s, std::uint32_t g, std::uint32_t next) noexcept {
+    return {static_cast<std::uint16_t>(s), static_cast<std::uint16_t>(next == none ? 0 : next - g)};
+  }
+  static void absorb(node& n) noexcept { n.sym = dead; }
+  static void set_back(node& n, std::uint32_t at, std::uint32_t start) noexcept {
+    n.link = static_cast<std::uint16_t>(at - start);
+  }
+};
+
+/// Positions where a pair was formed. Up to two inline (most of the millions of pairs a long run creates occur
+/// once or twice, and a heap block each would cost more than the pair); longer lists in a malloc'd block whose
+/// first element is its capacity. Invariant: the list is inline exactly when size() <= 2.
+class bpe_pos_list {
+ public:
+  /// Free for the owner (the trainer keeps the pair's live adjacency count here: it fills what would be padding).
+  std::uint32_t live = 0;
+
+  bpe_pos_list() noexcept : inline_{0, 0} {}
+  bpe_pos_list(const bpe_pos_list&) = delete;
+  bpe_pos_list& operator=(const bpe_pos_list&) = delete;
+  ~bpe_pos_list() {
+    if (on_heap()) std::free(heap_);
+  }
+
+  [[nodiscard]] std::uint32_t size() const noexcept { return size_; }
+  [[nodiscard]] std::uint32_t* data() noexcept { return on_heap() ? heap_ + 1 : inline_; }
+  [[nodiscard]] const std::uint32_t* data() const noexcept { return on_heap() ? heap_ + 1 : inline_; }
+  [[nodiscard]] std::span<const std::uint32_t> view() const noexcept { return {data(), size_}; }
+
+  void push_back(std::uint32_t g) {
+    if (size_ < inline_cap) {
+      inline_[size_++] = g;
+      return;
+    }
+    if (size_ == inline_cap) {
+      std::uint32_t* block = allocate(nullptr, 4);
+      block[1] = inline_[0];
+      block[2] = inline_[1];
+      heap_ = block;
+    } else if (size_ == heap_[0]) {
+      heap_ = allocate(heap_, heap_[0] + heap_[0] / 2);
+    }
+    heap_[1 + size_++] = g;
+  }
+  /// Sets the size to n (n <= size()), then releases spare capacity when it is most of the block.
+  void truncate(std::uint32_t n) {
+    if (on_heap() && n <= inline_cap) {
+      std::uint32_t* block = heap_;
+      for (std::uint32_t i = 0; i < n; ++i) inline_[i] = block[1 + i];
+      std::free(block);
+    } else if (on_heap() && heap_[0] > 2 * n + 16) {
+      heap_ = allocate(heap_, n);
+    }
+    size_ = n;
+  }
+  /// Sizes an empty list to n positions; the caller writes them through data().
+  void assign_size(std::uint32_t n) {
+    if (n > inline_cap) heap_ = allocate(nullptr, n);
+    size_ = n;
+  }
+
+ private:
+  static constexpr std::uint32_t inline_cap = 2;
+
+  [[nodiscard]] bool on_heap() const noexcept { return size_ > inline_cap; }
+  static std::uint32_t* allocate(std::uint32_t* old, std::uint32_t cap) {
+    void* fresh = std::realloc(old, (std::size_t{cap} + 1) * sizeof(std::uint32_t));
+    if (fresh == nullptr) {
+      if (old != nullptr && cap < old[0]) return old;  // a failed shrink keeps the old block
+      throw std::bad_alloc();
+    }
+    auto* block = static_cast<std::uint32_t*>(fresh);
+    block[0] = cap;
+    return block;
+  }
+
+  std::uint32_t size_ = 0;
+  union {
+    std::uint32_t inline_[inline_cap];
+    std::uint32_t* heap_;
+  };
+};
+
+/// The word sets of queue entries (HF `Merge::pos`): ascending word ids as LEB128 gaps, all in one arena, compacted
+/// when released sets are most of it. A set of one word (the usual case) is its handle alone, `single | w`, and
+/// takes no storage.
+class bpe_word_sets {
+ public:
+  static constexpr std::uint32_t single = 0x80000000U;
+  static constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+
+  /// Appends word w (> last, or the first when last is none) to a set under construction.
+  static void append(std::vector<std::uint8_t>& bytes, std::uint32_t last, std::uint32_t w) {
+    std::uint32_t gap = last == none ? w + 1 : w - last;  // >= 1
+    while (gap >= 0x80) {
+      bytes.push_back(static_cast<std::uint8_t>(gap | 0x80));
+      gap >>= 7;
+    }
+    bytes.push_back(static_cast<std::uint8_t>(gap));
+  }
+
+  /// Stores a set of at least two words built with append; returns its handle.
+  std::uint32_t add(const std::vector<std::uint8_t>& bytes) {
+    std::uint32_t id;
+    if (!free_.empty()) {
+      id = free_.back();
+      free_.pop_back();
+    } else {
+      if (offset_.size() >= single) throw std::length_error("bpe_word_sets: more than 2^31 word sets");
+      id = static_cast<std::uint32_t>(offset_.size());
+      offset_.push_back(0);
+      length_.push_back(0);
+    }
+    offset_[id] = arena_.size();
+    length_[id] = static_cast<std::uint32_t>(bytes.size());
+    arena_.insert(arena_.end(), bytes.begin(), bytes.end());
+    live_bytes_ += bytes.size();
+    return id;
+  }
+
+  void release(std::uint32_t h) {
+    if ((h & single) != 0) return;
+    live_bytes_ -= length_[h];
+    length_[h] = 0;
+    free_.push_back(h);
+    if (arena_.size() > 2 * live_bytes_ + (std::size_t{1} << 20)) compact();
+  }
+
+  /// Calls f(w) for every word of the set, ascending.
+  template <class F>
+  void for_each(std::uint32_t h, F&& f) const {
+    if ((h & single) != 0) {
+      f(h & ~single);
+      return;
+    }
+    const std::uint8_t* p = arena_.data() + offset_[h];
+    const std::uint8_t* end = p + length_[h];
+    std::uint32_t w = none;  // none + 1 wraps to 0: the first gap is w + 1
+    while (p != end) {
+      std::uint32_t gap = 0;
+      for (int shift = 0;; shift += 7) {
+        const std::uint8_t b = *p++;
+        gap |= std::uint32_t{b & 0x7FU} << shift;
+        if ((b & 0x80U) == 0) break;
+      }
+      w += gap;
+      f(w);
+    }
+  }
+
+ private:
+  void compact() {
+    std::vector<std::uint8_t> fresh;
+    fresh.reserve(live_bytes_);
+    for (std::size_t id = 0; id < offset_.size(); ++id) {
+      if (length_[id] == 0) continue;
+      const auto from = arena_.begin() + static_cast<std::ptrdiff_t>(offset_[id]);
+      offset_[id] = fresh.size();
+      fresh.insert(fresh.end(), from, from + length_[id]);
+    }
+    arena_.swap(fresh);
+  }
+
+  std::vector<std::uint8_t> arena_;
+  std::vector<std::uint64_t> offset_;
+  std::vector<std::uint32_t> length_;  // 0 for a released id (a stored set has at least two words, two bytes)
+  std::vector<std::uint32_t> free_;
+  std::size_t live_bytes_ = 0;
+};
+
+/// The trainer's priority queue of HF `Merge` entries: a binary max-heap in fixed chunks (it grows to millions of
+/// entries, most never popped; chunks never move, so growing costs no copy and no transient doubling).
+class bpe_merge_queue {
+ public:
+  struct entry {
+    std::int64_t count;  // the count when queued (stale once the pair's count changes)
+    std::uint64_t key;   // bpe_pair_key(left, right)
+    std::uint32_t seq;   // push order, for entries equal in count and pair
+    std::uint32_t set;   // bpe_word_sets handle
+  };
+
+  [[nodiscard]] bool empty() const noexcept { return size_ == 0; }
+  [[nodiscard]] std::size_t size() const noexcept { return size_; }
+
+  /// Queues an entry (its seq is assigned here).
+  void push(std::int64_t count, std::uint64_t key, std::uint32_t set) {
+    if (seq_ == std::numeric_limits<std::uint32_t>::max()) renumber();
+    if (size_ == chunks_.size() * chunk) chunks_.push_back(std::make_unique<entry[]>(chunk));
+    std::size_t i = size_++;
+    const entry e{count, key, seq_++, set};
+    // sift up
+    while (i > 0) {
+      const std::size_t parent = (i - 1) / 2;
+      if (!before(e, at(parent))) break;
+      at(i) = at(parent);
+      i = parent;
+    }
+    at(i) = e;
+  }
+
+  /// Removes and returns the entry that pops first.
+  entry pop() noexcept {
+    const entry top = at(0);
+    const entry last = at(--size_);
+    std::size_t i = 0;
+    // sift the last entry down from the root
+    while (true) {
+      std::size_t c = 2 * i + 1;
+      if (c >= size_) break;
+      if (c + 1 < size_ && before(at(c + 1), at(c))) ++c;
+      if (!before(at(c), last)) break;
+      at(i) = at(c);
+      i = c;
+    }
+    if (size_ > 0) at(i) = last;
+    if (size_ + 2 * chunk <= chunks_.size() * chunk) chunks_.pop_back();  // keep one spare chunk
+    return top;
+  }
+
+ private:
+  static constexpr std::size_t chunk = std::size_t{1} << 15;
+
+  /// HF's `Merge` order: higher count first, then the smaller pair (`other.pair.cmp(&self.pair)`); entries equal in
+  /// both (the same pair queued twice with the same count) pop in an order that depends on HF's HashMap iteration
+  /// and BinaryHeap internals, i.e. is not deterministic there; acttok pops the one pushed first.
+  [[nodiscard]] static bool before(const entry& a, const entry& b) noexcept {
+    if (a.count != b.count) return a.count > b.count;
+    if (a.key != b.key) return a.key < b.key;
+    return a.seq < b.seq;
+  }
+  entry& at(std::size_t i) noexcept { return chunks_[i / chunk][i % chunk]; }
+
+  /// Reassigns seq 0..n-1 in push order when the counter runs out; relative order, hence heap order, is kept.
+  void renumber() {
+    std::vector<std::pair<std::uint32_t, std::size_t>> order(size_);
+    for (std::size_t i = 0; i < size_; ++i) order[i] = {at(i).seq, i};
+    std::sort(order.begin(), order.end());
+    for (std::size_t r = 0; r < size_; ++r) at(order[r].second).seq = static_cast<std::uint32_t>(r);
+    seq_ = static_cast<std::uint32_t>(size_);
+  }
+
+  std::vector<std::unique_ptr<entry[]>> chunks_;
+  std::size_t size_ = 0;
+  std::uint32_t seq_ = 0;
+};
+
 /// The trainer behind train_bpe. Reproduces HF `BpeTrainer::do_train` (models/bpe/trainer.rs) and `Word::merge`
 /// (word.rs) merge for merge, but with linked arrays and per-pair occurrence lists instead of rescanning and
 /// shifting whole words:
-/// - words live in one global array of 8-byte nodes: `sym` (id, -1 once absorbed) and `next` (next live position
-///   in the word, or none; for an absorbed position that ends a merged span, the span's start — a back link that
-///   replaces a `prev` array). A position's word is found through a 1-in-64 block index, not stored per position.
+/// - words live in one global array of nodes (bpe_narrow_nodes, 4 bytes, when ids and word lengths allow; else
+///   bpe_wide_nodes). A position's word is found through a 1-in-64 block index, not stored per position.
 /// - per pair: HF's `pair_counts` value (same arithmetic, same quirks), and a list of positions where the pair was
 ///   formed, invalidated lazily (checked against the nodes when read, compacted when mostly stale).
 /// - the queue holds HF's `Merge` entries: (count, pair, set of words). The word sets are HF's `where_to_update`
-///   sets (delta-varint coded: most entries never pop, and their sets are most of the memory); a merge touches
-///   only words in the popped entry's set, as HF does.
+///   sets (delta-varint coded in one arena, single words inline: most entries never pop, and their sets would
+///   otherwise be most of the memory); a merge touches only words in the popped entry's set, as HF does.
+template <class Nodes>
 class bpe_trainer {
  public:
-  bpe_trainer(std::span<const bpe_word> words, std::int32_t alphabet_size, const bpe_train_options& options)
+  /// Loads the words; with `owned` (the same words, handed over by the caller), frees each word's symbols once
+  /// copied.
+  bpe_trainer(std::span<const bpe_word> words, std::vector<bpe_word>* owned, std::int32_t alphabet_size,
+              const bpe_train_options& options)
       : alphabet_size_(alphabet_size), options_(options), vocab_(alphabet_size) {
-    load_words(words);
+    load_words(words, owned);
     count_pairs();
   }
 
@@ -400,46 +711,41 @@ class bpe_trainer {
     while (true) {
       // HF stops as soon as `word_to_id.len() >= vocab_size`, checked before each pop; the alphabet counts
       if (vocab_.size() >= options_.vocab_size) break;
-      if (heap_.empty()) break;
-      std::pop_heap(heap_.begin(), heap_.end(), lower);
-      entry top = heap_.back();
-      heap_.pop_back();
-      const std::int64_t current = pairs_[top.pair].count;
+      if (queue_.empty()) break;
+      const bpe_merge_queue::entry top = queue_.pop();
+      const std::uint32_t p = find_pair(top.key);  // every queued pair is indexed (pairs are never dropped)
+      const std::int64_t current = pairs_[p].count;
       if (top.count != current) {
         // Lazy re-push of a stale count (HF: `top.count = pair_counts[&top.pair]; queue.push(top)`), keeping the
         // entry's word set. The count is never negative here: a queued pair's count is >= its true count.
         ACTTOK_ASSERT(current >= 0);
-        top.count = current;
-        top.seq = seq_++;
-        heap_.push_back(top);
-        std::push_heap(heap_.begin(), heap_.end(), lower);
+        queue_.push(current, top.key, top.set);
         continue;
       }
       // HF: `if top.count < 1 || self.min_frequency > top.count { break; }`
       if (top.count < 1 || min_frequency > static_cast<std::uint64_t>(top.count)) break;
-      const pair_state& ps = pairs_[top.pair];
+      const token_id l = left_of(top.key), r = right_of(top.key);
       // A merge whose expansion already exists reuses that token: the merge is recorded, the vocab does not grow
       // (HF looks the concatenated string up in `word_to_id`). This happens when the same pair is merged again
       // from a second queue entry, or when (a, bc) follows (ab, c).
-      token_id id = vocab_.find_concat(ps.left, ps.right);
-      if (id < 0) id = vocab_.add_concat(ps.left, ps.right);
-      merges.push_back({ps.left, ps.right, id});
-      apply(top, id);
+      token_id id = vocab_.find_concat(l, r);
+      if (id < 0) id = vocab_.add_concat(l, r);
+      merges.push_back({l, r, id});
+      apply(top.set, p, l, r, id);
     }
     return merges;
   }
 
  private:
   static constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+  static constexpr std::uint32_t lookahead = 16;  // prefetch distance in position lists
+  using node = typename Nodes::node;
 
   struct pair_state {
-    token_id left;
-    token_id right;
-    std::int64_t count = 0;             // HF's pair_counts[pair] (HF keeps it in i32; int64 cannot overflow here)
-    std::uint32_t live = 0;             // adjacencies of this pair that exist now (for compaction only)
-    std::uint32_t pending = none;       // word set collected in the current step (HF's where_to_update[pair])
-    std::uint32_t last_word = none;     // last word appended to `pending` (words arrive in ascending order)
-    std::vector<std::uint32_t> where;   // positions where the pair was formed; stale ones dropped lazily
+    std::uint64_t key = 0;   // bpe_pair_key(left, right)
+    std::int64_t count = 0;  // HF's pair_counts[pair] (HF keeps it in i32; int64 cannot overflow here)
+    bpe_pos_list where;      // positions where the pair was formed, stale ones dropped lazily; where.live
+                             // counts the adjacencies that exist now (for compaction only)
   };
 
   /// Pair states in fixed chunks: the store grows to millions of pairs, and a vector would move (and fault in)
@@ -463,31 +769,27 @@ class bpe_trainer {
     std::size_t size_ = 0;
   };
 
-  /// HF's `Merge`: ordered by count, then the smaller pair first (`other.pair.cmp(&self.pair)`). Entries equal in
-  /// both (the same pair queued twice with the same count) pop in an order that depends on HF's HashMap iteration
-  /// and BinaryHeap internals, i.e. is not deterministic there; acttok pops the one pushed first (`seq`).
-  struct entry {
-    std::int64_t count;
-    token_id left;
-    token_id right;
-    std::uint64_t seq;
+  /// A word set being collected in the current step (HF's where_to_update[pair]).
+  struct pending_set {
     std::uint32_t pair;
-    std::uint32_t set;
+    std::uint32_t first_word;
+    std::uint32_t last_word;
+    std::uint32_t buffer;  // index into buffers_ once a second word arrives, else none
+    std::uint32_t slot;    // its slot in pending_slots_
   };
-  /// Heap order: `lower(a, b)` when a pops after b.
-  static bool lower(const entry& a, const entry& b) noexcept {
-    if (a.count != b.count) return a.count < b.count;
-    if (a.left != b.left) return a.left > b.left;
-    if (a.right != b.right) return a.right > b.right;
-    return a.seq > b.seq;
+
+  [[nodiscard]] static token_id left_of(std::uint64_t key) noexcept { return static_cast<token_id>(key >> 32); }
+  [[nodiscard]] static token_id right_of(std::uint64_t key) noexcept {
+    return static_cast<token_id>(key & 0xFFFFFFFFU);
   }
 
-  void load_words(std::span<const bpe_word> words) {
+  void load_words(std::span<const bpe_word> words, std::vector<bpe_word>* owned) {
     std::size_t total = 0;
     for (const auto& w : words) total += w.symbols.size();
-    if (words.size() >= none || total >= none)
+    // word ids must fit a set handle (31 bits), positions a node link (32 bits, none reserved)
+    if (words.size() >= bpe_word_sets::single || total >= none)
       raise<invalid_input>("train_bpe: ", words.size(), " words of ", total,
-                           " symbols in total; at most 4294967294 of each are supported");
+                           " symbols in total; at most 2147483647 words and 4294967294 symbols are supported");
     if (alphabet_size_ < 1) raise<invalid_input>("train_bpe: alphabet_size is ", alphabet_size_, "; expected >= 1");
     word_begin_.resize(words.size() + 1);
     word_count_.resize(words.size());
@@ -502,10 +804,11 @@ class bpe_trainer {
         if (s[i] < 0 || s[i] >= alphabet_size_) [[unlikely]]
           raise<invalid_input>("train_bpe: symbol ", s[i], " at position ", i, " of word ", w,
                                " is outside the alphabet [0, ", alphabet_size_, ")");
-        nodes_[g].sym = s[i];
-        nodes_[g].next = i + 1 < s.size() ? static_cast<std::uint32_t>(g + 1) : none;
+        const auto pos = static_cast<std::uint32_t>(g);
+        nodes_[g] = Nodes::live(s[i], pos, i + 1 < s.size() ? pos + 1 : none);
         if (g % block == 0) block_word_[g / block] = static_cast<std::uint32_t>(w);
       }
+      if (owned != nullptr) std::vector<token_id>().swap((*owned)[w].symbols);
     }
     word_begin_[words.size()] = static_cast<std::uint32_t>(g);
     // the blocks past the last position point at the last word, so a search range always ends in a valid word
@@ -513,6 +816,9 @@ class bpe_trainer {
       block_word_[b] = static_cast<std::uint32_t>(words.empty() ? 0 : words.size() - 1);
     word_mark_.assign(words.size(), 0);
   }
+
+  [[nodiscard]] token_id sym(std::uint32_t g) const noexcept { return Nodes::sym(nodes_[g]); }
+  [[nodiscard]] std::uint32_t next(std::uint32_t g) const noexcept { return Nodes::next(nodes_[g], g); }
 
   /// The word holding position g: a binary search between the words at the two block boundaries around g.
   [[nodiscard]] std::uint32_t word_of(std::uint32_t g) const noexcept {
@@ -545,7 +851,6 @@ class bpe_trainer {
       std::uint64_t key;
       std::int64_t count = 0;
       std::uint32_t occurrences = 0;
-      std::uint32_t last_word = none;
     };
     struct local_state {
       bpe_pair_table index;
@@ -559,17 +864,17 @@ class bpe_trainer {
       for (std::size_t w = cut[t]; w < cut[t + 1]; ++w) {
         const std::uint32_t b = word_begin_[w], e = word_begin_[w + 1];
         for (std::uint32_t g = b; g + 1 < e; ++g) {
-          const std::uint64_t key = bpe_pair_key(nodes_[g].sym, nodes_[g + 1].sym);
+          const std::uint64_t key = bpe_pair_key(sym(g), sym(g + 1));
           if (!fill) {
             bool inserted = false;
             const std::uint32_t li = ls.index.insert(key, static_cast<std::uint32_t>(ls.pairs.size()), inserted);
             if (inserted) ls.pairs.push_back(local_pair{key});
-            local_pair& p = ls.pairs[li];
-            p.count += static_cast<std::int64_t>(word_count_[w]);
-            ++p.occurrences;
+            local_pair& lp = ls.pairs[li];
+            lp.count += static_cast<std::int64_t>(word_count_[w]);
+            ++lp.occurrences;
           } else {
             const std::uint32_t li = ls.index.find(key);
-            pairs_[ls.global[li]].where[ls.where_at[li]++] = g;
+            pairs_[ls.global[li]].where.data()[ls.where_at[li]++] = g;
           }
         }
       }
@@ -579,60 +884,59 @@ class bpe_trainer {
     // global pair indices in key order, so everything downstream is independent of the thread count
     std::vector<std::uint64_t> keys;
     for (const auto& ls : local)
-      for (const auto& p : ls.pairs) keys.push_back(p.key);
+      for (const auto& lp : ls.pairs) keys.push_back(lp.key);
     std::sort(keys.begin(), keys.end());
     keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
     pairs_.resize(keys.size());
-    sets_.resize(keys.size());
-    pair_index_.reserve(keys.size());
-    for (std::size_t i = 0; i < keys.size(); ++i) {
-      bool inserted = false;
-      pair_index_.insert(keys[i], static_cast<std::uint32_t>(i), inserted);
-      pairs_[i].left = static_cast<token_id>(keys[i] >> 32);
-      pairs_[i].right = static_cast<token_id>(keys[i] & 0xFFFFFFFFU);
-    }
+    for (std::size_t i = 0; i < keys.size(); ++i) pairs_[i].key = keys[i];
+    rebuild_index(keys.size());
     std::vector<std::uint32_t> where_size(keys.size(), 0);
     for (auto& ls : local) {
       ls.global.resize(ls.pairs.size());
       ls.where_at.resize(ls.pairs.size());
       for (std::size_t li = 0; li < ls.pairs.size(); ++li) {
-        local_pair& p = ls.pairs[li];
-        const std::uint32_t gi = pair_index_.find(p.key);
+        local_pair& lp = ls.pairs[li];
+        const std::uint32_t gi = find_pair(lp.key);
         ls.global[li] = gi;
         ls.where_at[li] = where_size[gi];
-        where_size[gi] += p.occurrences;
-        pairs_[gi].count += p.count;
+        where_size[gi] += lp.occurrences;
+        pairs_[gi].count += lp.count;
       }
     }
     for (std::size_t i = 0; i < keys.size(); ++i) {
-      pairs_[i].where.resize(where_size[i]);
-      pairs_[i].live = where_size[i];
+      pairs_[i].where.assign_size(where_size[i]);
+      pairs_[i].where.live = where_size[i];
     }
     run_threads(threads, [&](unsigned t) { pass(t, true); });
     local.clear();
     // Each pair's word set (HF's initial where_to_update) from its position list, which is in position order, so
     // the words come ascending; pairs are independent, so threads take interleaved pairs.
+    std::vector<std::vector<std::uint8_t>> bytes(keys.size());
+    std::vector<std::uint32_t> first(keys.size(), none);
     run_threads(threads, [&](unsigned t) {
       for (std::size_t i = t; i < keys.size(); i += threads) {
         std::uint32_t last = none;
-        for (const std::uint32_t g : pairs_[i].where) {
+        for (const std::uint32_t g : pairs_[i].where.view()) {
           const std::uint32_t w = word_of(g);
-          if (w != last) set_append(sets_[i], last, w), last = w;
+          if (w == last) continue;
+          if (last == none)
+            first[i] = w;
+          else if (bytes[i].empty())
+            bpe_word_sets::append(bytes[i], none, first[i]), bpe_word_sets::append(bytes[i], first[i], w);
+          else
+            bpe_word_sets::append(bytes[i], last, w);
+          last = w;
         }
-        sets_[i].shrink_to_fit();
       }
     });
 
     // HF pushes every pair with count > 0 (the order among distinct pairs does not matter: they never tie)
-    heap_.reserve(keys.size());
     for (std::size_t i = 0; i < keys.size(); ++i) {
-      if (pairs_[i].count > 0)
-        heap_.push_back({pairs_[i].count, pairs_[i].left, pairs_[i].right, seq_++, static_cast<std::uint32_t>(i),
-                         static_cast<std::uint32_t>(i)});
-      else
-        release_set(static_cast<std::uint32_t>(i));
+      if (pairs_[i].count <= 0) continue;
+      const std::uint32_t set = bytes[i].empty() ? (bpe_word_sets::single | first[i]) : sets_.add(bytes[i]);
+      std::vector<std::uint8_t>().swap(bytes[i]);
+      queue_.push(pairs_[i].count, pairs_[i].key, set);
     }
-    std::make_heap(heap_.begin(), heap_.end(), lower);
   }
 
   template <class F>
@@ -659,91 +963,67 @@ class bpe_trainer {
 
   [[nodiscard]] bool is_pair_at(std::uint32_t g, token_id l, token_id r) const noexcept {
     const node a = nodes_[g];
-    return a.sym == l && a.next != none && nodes_[a.next].sym == r;
+    if (Nodes::sym(a) != l) return false;
+    const std::uint32_t h = Nodes::next(a, g);
+    return h != none && sym(h) == r;
   }
   /// The live position before g in its word, or none (through the back link stored in an absorbed position).
   [[nodiscard]] std::uint32_t prev_of(std::uint32_t g, std::uint32_t w) const noexcept {
     if (g == word_begin_[w]) return none;
-    return nodes_[g - 1].sym >= 0 ? g - 1 : nodes_[g - 1].next;
+    const node p = nodes_[g - 1];
+    return Nodes::sym(p) >= 0 ? g - 1 : Nodes::back(p, g - 1);
   }
 
-  std::uint32_t new_set() {
-    if (!free_sets_.empty()) {
-      const std::uint32_t s = free_sets_.back();
-      free_sets_.pop_back();
-      return s;
-    }
-    sets_.emplace_back();
-    return static_cast<std::uint32_t>(sets_.size() - 1);
-  }
-  void release_set(std::uint32_t s) {
-    std::vector<std::uint8_t>().swap(sets_[s]);
-    free_sets_.push_back(s);
-  }
-
-  /// Appends word w (> last, or the first when last is none) to a set: LEB128 varint of the gap.
-  static void set_append(std::vector<std::uint8_t>& set, std::uint32_t last, std::uint32_t w) {
-    std::uint32_t gap = last == none ? w + 1 : w - last;  // >= 1
-    while (gap >= 0x80) {
-      set.push_back(static_cast<std::uint8_t>(gap | 0x80));
-      gap >>= 7;
-    }
-    set.push_back(static_cast<std::uint8_t>(gap));
-  }
-  /// Calls f(w) for every word of a set, ascending.
-  template <class F>
-  static void set_for_each(const std::vector<std::uint8_t>& set, F&& f) {
-    std::uint32_t w = none;  // none + 1 wraps to 0: the first gap is w + 1
-    for (std::size_t i = 0; i < set.size();) {
-      std::uint32_t gap = 0;
-      for (int shift = 0;; shift += 7) {
-        const std::uint8_t b = set[i++];
-        gap |= std::uint32_t{b & 0x7FU} << shift;
-        if ((b & 0x80U) == 0) break;
-      }
-      w += gap;
-      f(w);
-    }
-  }
-
-  /// Merges the popped entry's pair in the words of its set (HF: `Word::merge` on each word of `top.pos`), then
-  /// queues the pairs that gained an occurrence (HF drains `where_to_update` into the queue).
-  void apply(const entry& top, token_id id) {
-    const std::uint32_t p = top.pair;
-    const token_id l = pairs_[p].left, r = pairs_[p].right;
+  /// Merges pair p = (l, r) in the words of the popped entry's set (HF: `Word::merge` on each word of `top.pos`),
+  /// then queues the pairs that gained an occurrence (HF drains `where_to_update` into the queue).
+  void apply(std::uint32_t set, std::uint32_t p, token_id l, token_id r, token_id id) {
     ++stamp_;
-    set_for_each(sets_[top.set], [&](std::uint32_t w) { word_mark_[w] = stamp_; });
-    release_set(top.set);
+    sets_.for_each(set, [&](std::uint32_t w) { word_mark_[w] = stamp_; });
+    sets_.release(set);
     // Collect the live occurrences in marked words; keep the ones in other words (a later entry for this pair may
     // cover them), drop the stale ones.
-    std::vector<std::uint32_t>& where = pairs_[p].where;
+    bpe_pos_list& where = pairs_[p].where;
     hits_.clear();
-    std::size_t keep = 0;
-    for (const std::uint32_t g : where) {
+    std::uint32_t keep = 0;
+    std::uint32_t* list = where.data();
+    for (std::uint32_t k = 0, n = where.size(); k < n; ++k) {
+      if (k + lookahead < n) prefetch(&nodes_[list[k + lookahead]]);
+      const std::uint32_t g = list[k];
       if (!is_pair_at(g, l, r)) continue;
       const std::uint32_t w = word_of(g);
-      if (word_mark_[w] == stamp_) hits_.push_back({g, w});
-      else where[keep++] = g;
+      if (word_mark_[w] == stamp_)
+        hits_.push_back({g, w});
+      else
+        list[keep++] = g;
     }
-    where.resize(keep);
+    where.truncate(keep);
     // Left to right within each word, as HF's scan; positions never move, so position order is that order.
     if (!std::is_sorted(hits_.begin(), hits_.end())) std::sort(hits_.begin(), hits_.end());
-    for (const auto& [g, w] : hits_) {
+    for (std::size_t k = 0; k < hits_.size(); ++k) {
+      if (k + lookahead < hits_.size()) {
+        const std::uint32_t ahead = hits_[k + lookahead].first;
+        prefetch(&nodes_[ahead]);
+        if (ahead > 0) prefetch(&nodes_[ahead - 1]);
+      }
+      const auto [g, w] = hits_[k];
       // HF's scan resumes after the new symbol, so in "aaa" the (a, a) at 1 is gone once 0 merged: re-check
       if (is_pair_at(g, l, r)) merge_at(g, w, id, p, l, r);
     }
-    shrink(pairs_[p]);
-    for (const std::uint32_t q : pending_) {
-      pair_state& qs = pairs_[q];
-      const std::uint32_t s = qs.pending;
-      qs.pending = none;
-      qs.last_word = none;
-      if (qs.count > 0) {
-        heap_.push_back({qs.count, qs.left, qs.right, seq_++, q, s});
-        std::push_heap(heap_.begin(), heap_.end(), lower);
-      } else {
-        release_set(s);  // HF: `if count > 0 { queue.push(..) }`; the drained set is dropped either way
-      }
+    for (const pending_set& ps : pending_) {
+      const pair_state& qs = pairs_[ps.pair];
+      pending_slots_[ps.slot] = none;
+      // HF: `if count > 0 { queue.push(..) }`; the drained set is dropped either way
+      if (qs.count <= 0) continue;
+      std::uint32_t h = bpe_word_sets::single | ps.first_word;
+      if (ps.buffer != none) h = sets_.add(buffers_[ps.buffer]);
+      queue_.push(qs.count, qs.key, h);
+    }
+    for (const pending_set& ps : pending_) {
+      if (ps.buffer == none) continue;
+      auto& b = buffers_[ps.buffer];
+      b.clear();
+      if (b.capacity() > 4096) std::vector<std::uint8_t>().swap(b);  // one big step must not pin its buffers
+      free_buffers_.push_back(ps.buffer);
     }
     pending_.clear();
   }
@@ -755,71 +1035,142 @@ class bpe_trainer {
   /// `a.len + b.len < max_length`, strictly); such pairs never get a count, so they are not tracked at all.
   void merge_at(std::uint32_t g, std::uint32_t w, token_id id, std::uint32_t p, token_id l, token_id r) {
     const auto c = static_cast<std::int64_t>(word_count_[w]);
-    const std::uint32_t h = nodes_[g].next;
+    const std::uint32_t h = next(g);
     const std::uint32_t before = prev_of(g, w);
-    const std::uint32_t after = nodes_[h].next;
-    --pairs_[p].live;
-    const std::size_t max_len = options_.max_token_length == 0 ? std::numeric_limits<std::size_t>::max()
-                                                                 : options_.max_token_length;
+    const std::uint32_t after = next(h);
+    --pairs_[p].where.live;
+    const std::size_t max_len =
+        options_.max_token_length == 0 ? std::numeric_limits<std::size_t>::max() : options_.max_token_length;
     const std::size_t new_len = vocab_.length(id);
     if (before != none) {
-      const token_id a = nodes_[before].sym;
+      const token_id a = sym(before);
       lose(a, l, c);
       if (vocab_.length(a) + new_len < max_len) gain(a, id, before, w, c);
     }
-    nodes_[g] = {id, after};
-    nodes_[h].sym = -1;
+    nodes_[g] = Nodes::live(id, g, after);
+    Nodes::absorb(nodes_[h]);
     if (after != none) {
-      nodes_[after - 1].next = g;  // back link: the absorbed position ending the new span points at its start
-      const token_id b = nodes_[after].sym;
+      // back link: the absorbed position ending the new span points at its start
+      Nodes::set_back(nodes_[after - 1], after - 1, g);
+      const token_id b = sym(after);
       lose(r, b, c);
       if (new_len + vocab_.length(b) < max_len) gain(id, b, g, w, c);
     }
   }
 
   void lose(token_id a, token_id b, std::int64_t c) {
-    const std::uint32_t q = pair_index_.find(bpe_pair_key(a, b));
-    if (q == bpe_pair_table::npos) return;  // an untracked pair (over the length limit): its count is never read
+    const std::uint32_t q = find_pair(bpe_pair_key(a, b));
+    if (q == none) return;  // an untracked pair (over the length limit): its count is never read
     pair_state& qs = pairs_[q];
     qs.count -= c;
-    --qs.live;
+    --qs.where.live;
     // drop stale positions once they are most of the list, so lists of pairs that stop growing shrink too
-    if (qs.where.size() > 2 * std::size_t{qs.live} + 16) compact(qs);
+    if (qs.where.size() > 2 * std::size_t{qs.where.live} + 16) compact(qs);
   }
 
   void gain(token_id a, token_id b, std::uint32_t pos, std::uint32_t w, std::int64_t c) {
-    bool inserted = false;
-    const std::uint32_t q = pair_index_.insert(bpe_pair_key(a, b), static_cast<std::uint32_t>(pairs_.size()), inserted);
-    if (inserted) {
-      pair_state& fresh = pairs_.emplace_back();
-      fresh.left = a;
-      fresh.right = b;
-    }
+    const std::uint32_t q = find_or_add_pair(bpe_pair_key(a, b));
     pair_state& qs = pairs_[q];
     qs.count += c;
-    ++qs.live;
+    ++qs.where.live;
     qs.where.push_back(pos);
-    if (qs.where.size() > 2 * std::size_t{qs.live} + 16) compact(qs);
+    if (qs.where.size() > 2 * std::size_t{qs.where.live} + 16) compact(qs);
     // HF adds the word to where_to_update on every +1 change, even if the same step removes the pair again
-    if (qs.pending == none) {
-      qs.pending = new_set();
-      pending_.push_back(q);
+    if (2 * (pending_.size() + 1) > pending_slots_.size()) grow_pending_slots();
+    const std::size_t mask = pending_slots_.size() - 1;
+    std::size_t i = pending_slot(q);
+    while (pending_slots_[i] != none && pending_[pending_slots_[i]].pair != q) i = (i + 1) & mask;
+    if (pending_slots_[i] == none) {
+      pending_slots_[i] = static_cast<std::uint32_t>(pending_.size());
+      pending_.push_back({q, w, w, none, static_cast<std::uint32_t>(i)});
+      return;
     }
-    if (qs.last_word != w) {
-      set_append(sets_[qs.pending], qs.last_word, w);
-      qs.last_word = w;
+    pending_set& ps = pending_[pending_slots_[i]];
+    if (ps.last_word == w) return;  // words arrive in ascending order, so a repeat is the last one
+    if (ps.buffer == none) {
+      if (free_buffers_.empty()) {
+        free_buffers_.push_back(static_cast<std::uint32_t>(buffers_.size()));
+        buffers_.emplace_back();
+      }
+      ps.buffer = free_buffers_.back();
+      free_buffers_.pop_back();
+      bpe_word_sets::append(buffers_[ps.buffer], none, ps.first_word);
+    }
+    bpe_word_sets::append(buffers_[ps.buffer], ps.last_word, w);
+    ps.last_word = w;
+  }
+
+  // The pending set of a pair in the current step is found through a small table keyed by pair id (it is cleared
+  // every step, which keeps a field per pair — millions of them — out of the pair states).
+  [[nodiscard]] std::size_t pending_slot(std::uint32_t q) const noexcept {
+    return static_cast<std::size_t>((std::uint64_t{q} * 0x9E3779B97F4A7C15ULL) >> pending_shift_);
+  }
+  void grow_pending_slots() {
+    const std::size_t cap = std::max<std::size_t>(64, 2 * pending_slots_.size());
+    pending_slots_.assign(cap, none);
+    pending_shift_ = 64;
+    for (std::size_t c = cap; c > 1; c >>= 1) --pending_shift_;
+    for (std::size_t k = 0; k < pending_.size(); ++k) {
+      std::size_t i = pending_slot(pending_[k].pair);
+      while (pending_slots_[i] != none) i = (i + 1) & (cap - 1);
+      pending_slots_[i] = static_cast<std::uint32_t>(k);
+      pending_[k].slot = static_cast<std::uint32_t>(i);
+    }
+  }
+
+  [[nodiscard]] std::size_t index_slot(std::uint64_t key) const noexcept {
+    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ULL) >> index_shift_);
+  }
+  /// The id of the pair with this key, or none.
+  [[nodiscard]] std::uint32_t find_pair(std::uint64_t key) const noexcept {
+    const std::size_t mask = index_.size() - 1;
+    for (std::size_t i = index_slot(key);; i = (i + 1) & mask) {
+      const std::uint32_t id = index_[i];
+      if (id == none || pairs_[id].key == key) return id;
+    }
+  }
+  /// The id of the pair with this key, creating its state (count 0) when it is new.
+  std::uint32_t find_or_add_pair(std::uint64_t key) {
+    const std::size_t mask = index_.size() - 1;
+    for (std::size_t i = index_slot(key);; i = (i + 1) & mask) {
+      const std::uint32_t id = index_[i];
+      if (id != none && pairs_[id].key != key) continue;
+      if (id != none) return id;
+      const auto fresh = static_cast<std::uint32_t>(pairs_.size());
+      if (fresh == none) raise<invalid_input>("train_bpe: more than 4294967294 distinct pairs");
+      pairs_.emplace_back().key = key;
+      if (2 * pairs_.size() > index_.size())
+        rebuild_index(pairs_.size());
+      else
+        index_[i] = fresh;
+      return fresh;
+    }
+  }
+  /// Re-creates the index for the pairs [0, pairs_.size()) with room for `n` of them; the old table is freed first,
+  /// so growing never holds two tables.
+  void rebuild_index(std::size_t n) {
+    std::size_t cap = 16;
+    while (cap < 2 * n + 2) cap *= 2;
+    std::vector<std::uint32_t>().swap(index_);
+    index_.assign(cap, none);
+    index_shift_ = 64;
+    for (std::size_t c = cap; c > 1; c >>= 1) --index_shift_;
+    for (std::size_t id = 0; id < pairs_.size(); ++id) {
+      std::size_t i = index_slot(pairs_[id].key);
+      while (index_[i] != none) i = (i + 1) & (cap - 1);
+      index_[i] = static_cast<std::uint32_t>(id);
     }
   }
 
   void compact(pair_state& qs) {
-    std::size_t keep = 0;
-    for (const std::uint32_t g : qs.where)
-      if (is_pair_at(g, qs.left, qs.right)) qs.where[keep++] = g;
-    qs.where.resize(keep);
-    shrink(qs);
-  }
-  static void shrink(pair_state& qs) {
-    if (qs.where.capacity() > 2 * qs.where.size() + 16) qs.where.shrink_to_fit();
+    const token_id l = left_of(qs.key), r = right_of(qs.key);
+    std::uint32_t keep = 0;
+    std::uint32_t* list = qs.where.data();
+    for (std::uint32_t k = 0, n = qs.where.size(); k < n; ++k) {
+      if (k + lookahead < n) prefetch(&nodes_[list[k + lookahead]]);
+      if (is_pair_at(list[k], l, r)) list[keep++] = list[k];
+    }
+    qs.where.truncate(keep);
   }
 
   std::int32_t alphabet_size_;
@@ -827,24 +1178,43 @@ class bpe_trainer {
   bpe_vocab vocab_;
   std::vector<std::uint32_t> word_begin_;
   std::vector<std::uint64_t> word_count_;
-  struct node {
-    token_id sym;
-    std::uint32_t next;
-  };
   static constexpr std::uint32_t block = 64;  // positions per entry of block_word_
   std::vector<node> nodes_;
-  std::vector<std::uint32_t> block_word_;     // word holding position b·block (the last word past the end)
+  std::vector<std::uint32_t> block_word_;  // word holding position b·block (the last word past the end)
   std::vector<std::uint32_t> word_mark_;
   std::uint32_t stamp_ = 0;
   pair_store pairs_;
-  bpe_pair_table pair_index_;
-  std::vector<std::vector<std::uint8_t>> sets_;
-  std::vector<std::uint32_t> free_sets_;
-  std::vector<entry> heap_;
-  std::uint64_t seq_ = 0;
-  std::vector<std::uint32_t> pending_;
+  // pair key -> pair id: open addressing over the ids alone (the key is in the pair state), a third of a table
+  // that also stores keys; linear probing, power-of-two capacity, load at most 1/2
+  std::vector<std::uint32_t> index_;
+  int index_shift_ = 64;
+  bpe_word_sets sets_;
+  bpe_merge_queue queue_;
+  std::vector<pending_set> pending_;
+  std::vector<std::uint32_t> pending_slots_;  // pair id -> index into pending_, none when empty
+  int pending_shift_ = 64;
+  std::vector<std::vector<std::uint8_t>> buffers_;  // byte buffers of pending sets, reused across steps
+  std::vector<std::uint32_t> free_buffers_;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> hits_;  // (position, word) of the merges of one step
 };
+
+/// Picks the node layout (narrow when every id and word length fits) and runs the trainer.
+[[nodiscard]] inline bpe_model train_bpe_impl(std::span<const bpe_word> words, std::vector<bpe_word>* owned,
+                                              std::int32_t alphabet_size, const bpe_train_options& options) {
+  std::size_t longest = 0;
+  for (const auto& w : words) longest = std::max(longest, w.symbols.size());
+  const bool narrow = std::max<std::int64_t>(alphabet_size, options.vocab_size) <= bpe_narrow_nodes::max_ids &&
+                      longest <= bpe_narrow_nodes::max_word_length;
+  std::vector<bpe_merge> merges;
+  if (narrow) {
+    bpe_trainer<bpe_narrow_nodes> trainer(words, owned, alphabet_size, options);
+    merges = trainer.run();
+  } else {
+    bpe_trainer<bpe_wide_nodes> trainer(words, owned, alphabet_size, options);
+    merges = trainer.run();
+  }
+  return bpe_model(alphabet_size, std::move(merges));
+}
 
 /// Trains BPE on `words` and returns the model. Reproduces the Hugging Face `BpeTrainer` merge sequence exactly
 /// (tokenizers/src/models/bpe/trainer.rs, word.rs) when given the same words with the alphabet numbered by code
@@ -855,11 +1225,18 @@ class bpe_trainer {
 /// entries for the same pair with the same count), the entry queued first pops first.
 /// @param words          base-id words with counts; duplicates behave as one word with the summed count
 /// @param alphabet_size  base ids are [0, alphabet_size); all of them are in the vocabulary, used or not
-/// @throws invalid_input  if alphabet_size < 1 or a symbol is outside [0, alphabet_size) (naming word and position)
+/// @throws invalid_input  if alphabet_size < 1, a symbol is outside [0, alphabet_size) (naming word and position),
+///                        or there are 2^31 words or 2^32 - 1 symbols or more
 [[nodiscard]] inline bpe_model train_bpe(std::span<const bpe_word> words, std::int32_t alphabet_size,
                                          const bpe_train_options& options) {
-  bpe_trainer trainer(words, alphabet_size, options);
-  return bpe_model(alphabet_size, trainer.run());
+  return train_bpe_impl(words, nullptr, alphabet_size, options);
+}
+
+/// As above, taking the words over: each word's symbols are freed as soon as they are copied into the trainer, so
+/// the input and the trainer's copy are not both held at the peak. `words` keeps the counts, with empty symbols.
+[[nodiscard]] inline bpe_model train_bpe(std::vector<bpe_word>&& words, std::int32_t alphabet_size,
+                                         const bpe_train_options& options) {
+  return train_bpe_impl(words, &words, alphabet_size, options);
 }
 
 }  // namespace acttok::detail

@@ -183,6 +183,72 @@ TEST_CASE("fast windows and calibration equal the literal algorithm on random da
   }
 }
 
+TEST_CASE("count_batch: exact counts equal the measure; a bracket below the target contains it") {
+  const scale_round q;
+  const dct2 t;
+  const auto data = random_episodes(11u, 3, 5);
+  for (const auto& episode : data) {
+    const index n = episode.rows();
+    detail::dct_window_counter counter(episode, n + 30, q.scale());
+    for (const index h : {index{1}, index{2}, index{3}, index{7}, index{16}, index{29}}) {
+      std::vector<index> starts;
+      for (index s = 0; s < n; s += 2) starts.push_back(s);
+      std::vector<detail::dct_window_counter::batch_count> exact(starts.size()), below(starts.size());
+      counter.count_batch(h, starts, 0.0, exact);  // target 0: every count exact
+      std::vector<index> truth;
+      for (const index s : starts) truth.push_back(q.count_nonzero<double>(t.forward(counter.view(s, h))));
+      // A target in the middle of the counts: windows stop early, below it or exact.
+      const double target = static_cast<double>(truth[truth.size() / 2]) + 0.5;
+      counter.count_batch(h, starts, target, below);
+      CAPTURE(h);
+      for (std::size_t i = 0; i < starts.size(); ++i) {
+        CAPTURE(i);
+        if (exact[i].unsure || below[i].unsure) continue;  // only the measure may decide those
+        CHECK(exact[i].lo == truth[i]);
+        CHECK(exact[i].hi == truth[i]);
+        CHECK(below[i].lo <= truth[i]);
+        CHECK(truth[i] <= below[i].hi);
+        CHECK((below[i].lo == below[i].hi || static_cast<double>(below[i].hi) < target));
+      }
+    }
+  }
+}
+
+TEST_CASE("fast windows: identical on every DCT instruction set, and at rounding boundaries") {
+  const auto data = random_episodes(5u, 4, 3);
+  complexity_targeted_chunker::options o;
+  o.initial_length = 6;
+  test_tokenizer tok(quantile_normalizer{}, complexity_targeted_chunker(o), dct2{}, scale_round{}, test::offset_codec{});
+  tok.fit(data);
+  const auto measure = [&](const matrix_d& c) { return tok.complexity(c); };
+  const auto detected = detail::active_simd_level();
+  for (const auto level : {detail::simd_level::baseline, detail::simd_level::avx2, detail::simd_level::avx512}) {
+    CAPTURE(static_cast<int>(detail::set_simd_level(level)));
+    for (const auto& raw : data) {
+      const matrix_d e = tok.normalizer().normalize(raw);
+      CHECK(tok.chunker().windows(e, tok.measure()) == detail::naive_targeted_windows(tok.chunker(), e, measure));
+    }
+  }
+  detail::set_simd_level(detected);
+
+  // Constant stretches at 0.5/(γ√h): the mean coefficient γ·√h·x sits on the rounding tie of round-half-even for
+  // h = 4, 9, 16, so the batch cannot decide it and the measure must (the windows still agree).
+  matrix_d e(60, 2);
+  for (index r = 0; r < 60; ++r) {
+    const double hr = r < 20 ? 4.0 : (r < 40 ? 9.0 : 16.0);
+    e(r, 0) = 0.05 / std::sqrt(hr);
+    e(r, 1) = (r % 7 == 3) ? 0.3 : -0.025;
+  }
+  const auto k = with_target(3.5, 4, 20);
+  const auto exact = [&](const matrix_d& c) { return tok.complexity(c); };
+  CHECK(k.windows(e, tok.measure()) == detail::naive_targeted_windows(k, e, exact));
+  detail::dct_window_counter counter(e, 80, 10.0);
+  std::vector<detail::dct_window_counter::batch_count> c(1);
+  const index start[] = {0};
+  counter.count_batch(4, start, 0.0, c);
+  CHECK(c[0].unsure);  // γ·X_0 = 0.5 up to rounding: undecidable here
+}
+
 TEST_CASE("save and load keep the fitted target bit for bit") {
   auto k = with_target(1.0 / 3.0, 7, 30, 2);
   const auto j = k.to_json();

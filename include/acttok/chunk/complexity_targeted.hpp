@@ -23,6 +23,12 @@
 #include <string>
 #include <vector>
 
+#if defined(__GNUC__) || defined(__clang__)
+#define ACTTOK_CHUNK_INLINE [[gnu::always_inline]] inline
+#else
+#define ACTTOK_CHUNK_INLINE inline
+#endif
+
 namespace acttok {
 
 /// The four complexity levels of the Stable-FAST ablation (Appendix D): the target complexity is calibrated from
@@ -77,12 +83,14 @@ enum class chunk_starts {
 ///
 /// Speed: with the tokenizer's measure for `dct2` + `scale_round` (tokenizer::measure()), `windows` and `fit` skip
 /// the lengths whose complexity provably stays below C (an energy bound from the DCT-II's diagonalisation of the
-/// second-difference operator, monotone in H, so a few evaluations per start cover all short lengths), and count
-/// the rest without copying windows: the mean row from prefix sums, then coefficient rows one by one until the
-/// remaining rows are provably zero; windows that need most rows (noise) go to the measure's own vectorized DCT.
-/// A coefficient too close to a rounding boundary to decide is recounted by the measure. The windows are identical
-/// to the literal algorithm's (`detail::naive_targeted_windows`, which any other measure uses); bench_chunking
-/// measures both (about 2–4× at level 2 on the shared data against the AVX-512 DCT the literal algorithm calls).
+/// second-difference operator, monotone in H, so a few evaluations per start cover all short lengths), then grow
+/// all of an episode's starts level by level: the windows of one length are counted together, their columns side
+/// by side in one vectorized product per block of coefficient rows, each window stopping as soon as its count is
+/// provably below C or exact (detail::dct_window_counter::count_batch). A coefficient too close to a rounding
+/// boundary to decide is recounted by the measure. The windows are identical to the literal algorithm's
+/// (`detail::naive_targeted_windows`, which any other measure uses); bench_chunking measures both (2–5× on the
+/// shared data and levels against the AVX-512 DCT the literal algorithm calls; what bounds it: the counts of the
+/// lengths just below the crossing are close to C, so most of their low-frequency rows must be computed).
 /// @see Stable-FAST (papers/stable-fast.txt) §4, Algorithm 1, Appendix D
 class complexity_targeted_chunker {
  public:
@@ -345,20 +353,50 @@ concept dct_round_measure = requires(const F& f, const Eigen::Map<const matrix_d
   return cache.get(h);
 }
 
+/// What the counters need of one window length, whatever the episode: dct2's cached basis, the Laplacian's
+/// eigenvalues and the basis folded for count_batch. Cached per h like the basis (thread-safe, built once).
+struct dct_length_geometry {
+  const double* basis = nullptr;  // dct2's cached h×h basis, row-major, row k = frequency k
+  const double* mu = nullptr;     // μ_k (laplacian_eigenvalues)
+  // Even rows 2j on the ⌈h/2⌉ sums x_n + x_{h−1−n} (the middle sample alone when h is odd), odd rows 2j + 1 on the
+  // ⌊h/2⌋ differences x_n − x_{h−1−n}; row-major, the same values as the basis.
+  std::vector<double> even, odd;
+
+  [[nodiscard]] static const dct_length_geometry& of(index h) {
+    struct build {
+      dct_length_geometry operator()(index n) const {
+        dct_length_geometry g;
+        g.basis = dct2::basis<double>(n).data();
+        g.mu = laplacian_eigenvalues(n).data();
+        const index n_even = (n + 1) / 2, n_odd = n / 2;
+        g.even.resize(static_cast<std::size_t>(n_even * n_even));
+        g.odd.resize(static_cast<std::size_t>(n_odd * n_odd));
+        for (index j = 0; j < n_even; ++j)
+          for (index i = 0; i < n_even; ++i) g.even[static_cast<std::size_t>(j * n_even + i)] = g.basis[2 * j * n + i];
+        for (index j = 0; j < n_odd; ++j)
+          for (index i = 0; i < n_odd; ++i) g.odd[static_cast<std::size_t>(j * n_odd + i)] = g.basis[(2 * j + 1) * n + i];
+        return g;
+      }
+    };
+    static basis_cache<dct_length_geometry, build> cache;
+    return cache.get(h);
+  }
+};
+
 /// Counts the non-zero symbols of round(γ · DCT-II(window)) for windows [t, t + h) of one (padded) episode, exactly
-/// as `scale_round::count_nonzero(dct2::forward(window))` does, without copying windows; and bounds the count of
-/// every window [t, t + h'), h' ≤ h, from above in O(D) without computing coefficients.
+/// as `scale_round::count_nonzero(dct2::forward(window))` does, without copying windows one by one; and bounds the
+/// count of every window [t, t + h'), h' ≤ h, from above in O(D) without computing coefficients.
 ///
-/// Why the count is identical to the measure's: a coefficient computed here, X̃ (another summation order, the
+/// Why a count is identical to the measure's: a coefficient computed here, X̃ (another summation order, the
 /// same cached dct2 basis), and the measure's X are both within `err` of the exact coefficient (the standard
 /// dot-product bound, basis rounding included). A symbol is non-zero iff |fl(γX)| > 0.5, so X̃ decides it whenever
-/// |γX̃| is more than 2γ·err from 0.5; otherwise `count` returns −1 and the caller asks the measure itself.
+/// |γX̃| is more than 2γ·err from 0.5; otherwise the window is reported unsure and the caller asks the measure.
 /// The bounds rest on exact identities of the orthonormal DCT-II of a column x (see laplacian_eigenvalues):
 ///   Σ_k X_k² = Σ x²,   Σ_k μ_k X_k² = Σ (Δx)²,   Σ_k μ_k² X_k² = ‖Lx‖²,   μ_k increasing in k.
 /// A non-zero symbol needs |X_k| > τ = 0.5/(γ(1 + u)) − err, so at most ⌊R/(w_{k0} τ²)⌋ rows k ≥ k0 are non-zero
 /// when Σ_{k≥k0} w_k X_k² ≤ R (w = 1, μ or μ²). Energies come from prefix sums with margins covering their
-/// rounding; rows already computed are subtracted from them, so a dimension stops as soon as its remaining rows
-/// are provably zero (for smooth actions, after one or two rows).
+/// rounding; rows already computed are subtracted from them (by a lower bound on each |X|), so a window stops as
+/// soon as its remaining rows are provably zero (for smooth actions, after a few rows).
 class dct_window_counter {
  public:
   /// @param episode  N×D normalized episode
@@ -370,19 +408,19 @@ class dct_window_counter {
     padded_.resize(rows_, d_);
     padded_.topRows(n) = episode;
     for (index r = n; r < rows_; ++r) padded_.row(r) = episode.row(n - 1);
-    columns_ = padded_.transpose();  // row c = dimension c over time, contiguous for the dot products
     max_abs_ = padded_.cwiseAbs().maxCoeff();
-    // Prefix sums, one row per time so that a window's D values are adjacent: of x, x², (Δx)² and (Δ²x)².
-    ps_.setZero(rows_ + 1, d_);
+    // Prefix sums, one row per time so that a window's D values are adjacent: of x², (Δx)² and (Δ²x)².
     p0_.setZero(rows_ + 1, d_);
     p1_.setZero(rows_ + 1, d_);
     p2_.setZero(rows_ + 1, d_);
     for (index i = 0; i < rows_; ++i) {
+      const double* x0 = padded_.data() + i * d_;
+      const double* x1 = i + 1 < rows_ ? x0 + d_ : x0;  // past the end: differences 0
+      const double* x2 = i + 2 < rows_ ? x0 + 2 * d_ : x1;
       for (index c = 0; c < d_; ++c) {
-        const double x = padded_(i, c);
-        const double d1 = i + 1 < rows_ ? padded_(i + 1, c) - x : 0.0;
-        const double d2 = i + 2 < rows_ ? padded_(i + 2, c) - 2.0 * padded_(i + 1, c) + x : 0.0;
-        ps_(i + 1, c) = ps_(i, c) + x;
+        const double x = x0[c];
+        const double d1 = x1[c] - x;
+        const double d2 = i + 2 < rows_ ? x2[c] - 2.0 * x1[c] + x : 0.0;
         p0_(i + 1, c) = p0_(i, c) + x * x;
         p1_(i + 1, c) = p1_(i, c) + d1 * d1;
         p2_(i + 1, c) = p2_(i, c) + d2 * d2;
@@ -391,27 +429,21 @@ class dct_window_counter {
     // Rounding of a window's energy: the prefix sums' (≤ rows·u·their total, twice for a difference) plus each
     // difference term's (≤ 64·u·max|x|² per term, added per window length as length_info::term).
     const double f = 8.0 * static_cast<double>(rows_ + 4) * unit_roundoff;
-    margin_.resize(4, d_);
+    margin_.resize(3, d_);
     for (index c = 0; c < d_; ++c) {
       margin_(0, c) = f * p0_(rows_, c);
       margin_(1, c) = f * p1_(rows_, c);
       margin_(2, c) = f * p2_(rows_, c);
-      margin_(3, c) = f * padded_.col(c).cwiseAbs().sum();  // the mean row computed from the prefix sums of x
     }
     lengths_.resize(static_cast<std::size_t>(rows_ + 1));
     const auto ds = static_cast<std::size_t>(d_);
-    e0_.resize(ds);
     e1_.resize(ds);
     e2_.resize(ds);
     bound_.resize(ds);
-    even_.resize(static_cast<std::size_t>(rows_ / 2 + 1));
-    odd_.resize(static_cast<std::size_t>(rows_ / 2 + 1));
   }
 
   [[nodiscard]] index rows() const noexcept { return rows_; }
   [[nodiscard]] index dims() const noexcept { return d_; }
-  /// Coefficient rows beyond the mean the last count computed (its cost, to choose between it and the measure).
-  [[nodiscard]] index rows_used() const noexcept { return rows_used_; }
 
   /// The window [t, t + h) as a view of the padded episode (what the measure is called on when in doubt).
   [[nodiscard]] Eigen::Map<const matrix_d> view(index t, index h) const {
@@ -447,10 +479,12 @@ class dct_window_counter {
     const index last = std::min<index>(h - 1, 8);
     const double cap = static_cast<double>(h);
     for (index k0 = 1; k0 <= last; ++k0) {
-      const double w1 = g.iw1[static_cast<std::size_t>(k0)], w2 = g.iw2[static_cast<std::size_t>(k0)];
+      const double w1 = g.w1(k0), w2 = g.w2(k0);
       const auto k0i = static_cast<std::int32_t>(k0);
       for (std::size_t c = 0; c < static_cast<std::size_t>(d); ++c) {
-        const double v = std::min(std::min(e1_[c] * w1, e2_[c] * w2), cap);
+        double v = cap;  // from the cap down: a NaN product (0 · ∞) fails the comparisons and leaves the cap
+        v = e1_[c] * w1 < v ? e1_[c] * w1 : v;
+        v = e2_[c] * w2 < v ? e2_[c] * w2 : v;
         bound_[c] = std::min(bound_[c], k0i + static_cast<std::int32_t>(v));  // v ≥ 0: truncation is ⌊v⌋
       }
     }
@@ -459,110 +493,74 @@ class dct_window_counter {
     return total;
   }
 
-  /// The exact count the measure gives for the window, or −1 if a coefficient is within rounding distance of a
-  /// quantization boundary (then only the measure itself can say).
-  [[nodiscard]] index count(index t, index h) {
-    ACTTOK_ASSERT(t >= 0 && h >= 1 && t + h <= rows_);
-    const length_info& g = info(h);
-    const index d = d_;
-    const double* s_a = ps_.data() + t * d;
-    const double* s_b = ps_.data() + (t + h) * d;
-    const double* q_a = p0_.data() + t * d;
-    const double* q_b = p0_.data() + (t + h) * d;
-    const double* a1 = p1_.data() + t * d;
-    const double* b1 = p1_.data() + (t + std::max<index>(h - 1, 0)) * d;
-    const double* a2 = p2_.data() + t * d;
-    const double* b2 = p2_.data() + (t + std::max<index>(h - 2, 0)) * d;
-    const double* x = padded_.data() + t * d;
-    const double* y = padded_.data() + (t + std::max<index>(h - 2, 0)) * d;
-    const double b00 = g.basis[0];
-    const double tight = 1.0 + 8.0 * unit_roundoff, loose = 1.0 - 8.0 * unit_roundoff;
-    index total = 0;
+  /// What count_batch knows of one window's count (the measure's): it lies in [lo, hi]. lo == hi: exact;
+  /// hi < target: provably below the target (the exact value was not needed). `unsure`: a coefficient fell within
+  /// rounding distance of a quantization boundary, only the measure itself can say (lo and hi are meaningless).
+  struct batch_count {
+    index lo = 0;
+    index hi = 0;
     bool unsure = false;
-    rows_used_ = 0;
-    // Pass 1, every dimension: row 0 (the mean, b_00 Σx from the prefix sums; dct2's row 0 is the constant
-    // √(1/h)) and what it leaves of Σx², which bounds rows 1.. (Parseval).
-    const double term = g.term;
-    for (index c = 0; c < d; ++c) {
-      const double x0 = (s_b[c] - s_a[c]) * b00;
-      const double err0 = g.err + margin_(3, c) * b00;
-      const double v0 = std::abs(scale_ * x0), gap0 = 2.0 * scale_ * err0;
-      const bool nonzero = v0 > (0.5 + gap0) * tight;
-      unsure |= !nonzero && v0 >= (0.5 - gap0) * loose;
-      total += nonzero ? 1 : 0;
-      const double l0 = std::max(0.0, std::abs(x0) - err0);
-      e0_[static_cast<std::size_t>(c)] = std::max(q_b[c] - q_a[c], 0.0) + margin_(0, c) + term - l0 * l0;
-    }
-    if (unsure) return -1;
-    if (h == 1) return total;
+  };
 
-    // Pass 2, only the dimensions whose rows 1.. are not provably zero by Parseval: the difference energies, then
-    // row by row until the rest is provably zero.
-    const double w0 = g.iw0;
-    const index half = h / 2;
-    const bool middle = (h % 2) != 0;  // odd rows vanish at the middle sample (up to basis rounding, in err)
-    for (index c = 0; c < d; ++c) {
-      double r0 = e0_[static_cast<std::size_t>(c)];
-      if (r0 * w0 < 1.0) continue;  // no row beyond the mean can reach a non-zero symbol
-      const double first = x[d + c] - x[c], end = y[d + c] - y[c];
-      double r1 = std::max(b1[c] - a1[c], 0.0) + margin_(1, c) + term;
-      double r2 = (first * first + end * end) * (1.0 + 4.0 * unit_roundoff) + std::max(b2[c] - a2[c], 0.0) +
-                  margin_(2, c) + term;
-      const double* col = columns_.row(c).data() + t;
-      bool folded = false;
-      for (index k = 1; k < h; ++k) {
-        const auto ks = static_cast<std::size_t>(k);
-        // At most ⌊min(...)⌋ of rows k.. are non-zero; below 1: none, this dimension is done.
-        if (std::min(std::min(r0 * w0, r1 * g.iw1[ks]), r2 * g.iw2[ks]) < 1.0) break;
-        ++rows_used_;
-        if (!folded) {
-          // The basis is even (k even) or odd (k odd) about the middle: fold the window once, half the products.
-          for (index n = 0; n < half; ++n) {
-            even_[static_cast<std::size_t>(n)] = col[n] + col[h - 1 - n];
-            odd_[static_cast<std::size_t>(n)] = col[n] - col[h - 1 - n];
-          }
-          folded = true;
-        }
-        const double* b = g.basis + k * h;
-        double xk = dot(b, (k % 2 == 0) ? even_.data() : odd_.data(), half);
-        if (middle && k % 2 == 0) xk += b[half] * col[half];
-        const double v = std::abs(scale_ * xk);
-        if (v > g.decide_hi) ++total;
-        else if (v >= g.decide_lo) return -1;  // too close to ±0.5 to tell how the measure's rounding falls
-        // Remove what this row certainly holds from each energy; the rest bounds the rows after it.
-        const double lo = std::max(0.0, std::abs(xk) - g.err);
-        const double l2 = lo * lo, mk = g.mu[ks];
-        r0 -= l2;
-        r1 -= mk * l2;
-        r2 -= mk * mk * l2;
-      }
+  /// Counts the windows [t, t + h) for every t in `starts` (one length, many starts) together: the windows'
+  /// D columns side by side form one wide matrix, so every coefficient row is one vectorized product over all of
+  /// them (lanes = start × dimension, whatever D is). Rows are computed in blocks from frequency 0 up, each block
+  /// on the even/odd folded window; after a block, each window's decided non-zero symbols plus the energy bound on
+  /// its remaining rows bracket its count. A window stops as soon as that bracket is below `target` (hi < target)
+  /// or exact (no remaining row can be non-zero); the others go on with the next block, compacted. With
+  /// target = 0 every count is exact (or unsure).
+  ///
+  /// Why it equals the measure: each coefficient here is a dot product of the cached dct2 basis with the folded
+  /// window (⌈h/2⌉ terms, one rounding per folded sample): within (h/2 + 12)·u·√(2h)·max|x| of the exact
+  /// coefficient, inside length_info::err like the measure's own, so |γX̃| decides the symbol outside
+  /// [decide_lo, decide_hi] and marks the window unsure inside.
+  void count_batch(index h, std::span<const index> starts, double target, std::span<batch_count> out) {
+    ACTTOK_ASSERT(h >= 1 && out.size() >= starts.size());
+    const length_info& g = info(h);
+    const index nb = static_cast<index>(starts.size());
+    if (nb == 0) return;
+    const auto lanes = static_cast<std::size_t>(round_up_lanes(nb * d_));
+    const auto hs = static_cast<std::size_t>((h + 1) / 2);
+    fold_s_.resize(std::max(fold_s_.size(), hs * lanes));
+    fold_d_.resize(std::max(fold_d_.size(), hs * lanes));
+    const std::size_t rows_block = static_cast<std::size_t>(max_block / 2) * lanes;
+    coef_e_.resize(std::max(coef_e_.size(), rows_block));
+    coef_o_.resize(std::max(coef_o_.size(), rows_block));
+    for (auto* v : {&r0_, &r1_, &r2_, &nonzero_, &doubt_}) v->resize(std::max(v->size(), lanes));
+    tail_.resize(std::max(tail_.size(), lanes));
+    active_.resize(std::max(active_.size(), starts.size()));
+#if ACTTOK_DCT_DISPATCH
+    switch (active_simd_level()) {
+      case simd_level::avx512: count_batch_avx512(g, h, starts, target, out); return;
+      case simd_level::avx2: count_batch_avx2(g, h, starts, target, out); return;
+      default: break;
     }
-    return total;
+#endif
+    count_batch_impl<2, 16>(g, h, starts, target, out);
   }
 
- private:
   static constexpr double unit_roundoff = std::numeric_limits<double>::epsilon() / 2;
 
-  // Everything that depends on the window length only (for this episode's max|x|).
+ private:
+  // What depends on the window length for this episode's max|x| (scalars; the geometry is shared).
   struct length_info {
     bool ready = false;
-    const double* basis = nullptr;  // dct2's cached h×h basis, row-major, row k = frequency k
-    const double* mu = nullptr;     // μ_k
+    const dct_length_geometry* geometry = nullptr;
     double err = 0;        // bound on |computed − exact| for any coefficient of a window of this length
     double term = 0;       // rounding of one window energy's difference terms
     double decide_hi = 0;  // |γX̃| above: the measure's symbol is non-zero
     double decide_lo = 0;  // |γX̃| below: the measure's symbol is zero
-    double iw0 = 0;        // slack/τ²
-    std::vector<double> iw1, iw2;  // slack/(μ_k τ²), slack/(μ_k² τ²); +inf at k = 0
+    double iw0 = 0;        // slack/τ² (+∞ when τ is 0: nothing can be bounded)
+    // slack/(μ_k τ²) and slack/(μ_k² τ²), k ≥ 1 (one more rounding than a table: inside the slack)
+    [[nodiscard]] double w1(index k) const noexcept { return iw0 / geometry->mu[k]; }
+    [[nodiscard]] double w2(index k) const noexcept { return iw0 / geometry->mu[k] / geometry->mu[k]; }
   };
 
   const length_info& info(index h) {
     length_info& g = lengths_[static_cast<std::size_t>(h)];
     if (g.ready) return g;
     const double u = unit_roundoff, hd = static_cast<double>(h);
-    g.basis = dct2::basis<double>(h).data();
-    const auto& mu = laplacian_eigenvalues(h);
-    g.mu = mu.data();
+    g.geometry = &dct_length_geometry::of(h);
     g.err = 2.0 * (hd + 8.0) * u * std::sqrt(2.0 * hd) * max_abs_;
     g.term = 64.0 * (hd + 4.0) * u * max_abs_ * max_abs_;
     const double tau = std::max(0.0, 0.5 / (scale_ * (1.0 + u)) - g.err);
@@ -571,51 +569,220 @@ class dct_window_counter {
     g.decide_lo = (0.5 - gap) * (1.0 - 8.0 * u);
     // The slack covers the relative rounding of μ, of the products and of the running residuals (all ≪ 1e-12).
     const double slack = 1.0 + 1e-12, tau2 = tau * tau;
-    const double inf = std::numeric_limits<double>::infinity();
-    g.iw0 = tau2 > 0 ? slack / tau2 : inf;
-    g.iw1.assign(static_cast<std::size_t>(h), inf);
-    g.iw2.assign(static_cast<std::size_t>(h), inf);
-    for (std::size_t k = 1; k < static_cast<std::size_t>(h); ++k) {
-      const double w = mu[k] * tau2;
-      g.iw1[k] = w > 0 ? slack / w : inf;
-      g.iw2[k] = w * mu[k] > 0 ? slack / (w * mu[k]) : inf;
-    }
+    g.iw0 = tau2 > 0 ? slack / tau2 : std::numeric_limits<double>::infinity();
     g.ready = true;
     return g;
   }
 
-  [[nodiscard]] static double dot(const double* a, const double* b, index n) noexcept {
-    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-    index i = 0;
-    for (; i + 4 <= n; i += 4) {
-      s0 += a[i] * b[i];
-      s1 += a[i + 1] * b[i + 1];
-      s2 += a[i + 2] * b[i + 2];
-      s3 += a[i + 3] * b[i + 3];
+  // Rows per block grow 2, 4, 8, … up to this (even): few checks while most windows stop early, then longer
+  // products for the windows that need most rows.
+  static constexpr index max_block = 16;
+  // Lanes are padded to a multiple of 8 doubles (one AVX-512 vector, two AVX2, four SSE2).
+  static constexpr index lane_pad = 8;
+  [[nodiscard]] static index round_up_lanes(index m) noexcept { return (m + lane_pad - 1) / lane_pad * lane_pad; }
+
+#if ACTTOK_DCT_DISPATCH
+  [[gnu::target("avx2,fma")]] void count_batch_avx2(const length_info& g, index h, std::span<const index> starts,
+                                                     double target, std::span<batch_count> out) {
+    count_batch_impl<4, 16>(g, h, starts, target, out);
+  }
+  [[gnu::target("avx512f,avx2,fma")]] void count_batch_avx512(const length_info& g, index h,
+                                                               std::span<const index> starts, double target,
+                                                               std::span<batch_count> out) {
+    count_batch_impl<8, 32>(g, h, starts, target, out);
+  }
+#endif
+
+  // The body of count_batch for W-lane vectors and R vector registers (compiled once per instruction set; the
+  // lane loops are plain loops the compiler vectorizes at that width).
+  template <int W, int R>
+  ACTTOK_CHUNK_INLINE void count_batch_impl(const length_info& g, index h, std::span<const index> starts, double target,
+                                            std::span<batch_count> out) {
+    const index d = d_, nb = static_cast<index>(starts.size());
+    const index hs = (h + 1) / 2, hd = h / 2;
+    index lanes = round_up_lanes(nb * d);  // the row stride of every per-lane array
+    double* const s = fold_s_.data();
+    double* const df = fold_d_.data();
+    double* const ce = coef_e_.data();
+    double* const co = coef_o_.data();
+    double* const r0 = r0_.data();
+    double* const r1 = r1_.data();
+    double* const r2 = r2_.data();
+    double* const nz = nonzero_.data();
+    double* const doubt = doubt_.data();
+    std::int32_t* const tail = tail_.data();
+    index* const active = active_.data();
+    const double* const x = padded_.data();
+    const double term = g.term;
+    const dct_length_geometry& geo = *g.geometry;
+    const double grow = 1.0 + 4.0 * unit_roundoff;
+
+    // Fold every window and set up its energies (one lane per start and dimension).
+    for (index b = 0; b < nb; ++b) {
+      const index t = starts[static_cast<std::size_t>(b)];
+      ACTTOK_ASSERT(t >= 0 && t + h <= rows_);
+      double* sl = s + b * d;
+      double* dl = df + b * d;
+      for (index n = 0; n < hd; ++n) {
+        const double* lo = x + (t + n) * d;
+        const double* hi = x + (t + h - 1 - n) * d;
+        for (index c = 0; c < d; ++c) {
+          sl[n * lanes + c] = lo[c] + hi[c];
+          dl[n * lanes + c] = lo[c] - hi[c];
+        }
+      }
+      if (h % 2 != 0) {
+        const double* mid = x + (t + hd) * d;
+        for (index c = 0; c < d; ++c) sl[hd * lanes + c] = mid[c];
+      }
+      const double* q_a = p0_.data() + t * d;
+      const double* q_b = p0_.data() + (t + h) * d;
+      for (index c = 0; c < d; ++c) r0[b * d + c] = std::max(q_b[c] - q_a[c], 0.0) + margin_(0, c) + term;
+      if (h >= 2) {
+        const double* a1 = p1_.data() + t * d;
+        const double* b1 = p1_.data() + (t + h - 1) * d;
+        const double* a2 = p2_.data() + t * d;
+        const double* b2 = p2_.data() + (t + h - 2) * d;
+        const double* xf = x + t * d;
+        const double* xe = x + (t + h - 2) * d;
+        for (index c = 0; c < d; ++c) {
+          const double first = xf[d + c] - xf[c], end = xe[d + c] - xe[c];
+          r1[b * d + c] = std::max(b1[c] - a1[c], 0.0) + margin_(1, c) + term;
+          r2[b * d + c] = (first * first + end * end) * grow + std::max(b2[c] - a2[c], 0.0) + margin_(2, c) + term;
+        }
+      } else {
+        for (index c = 0; c < d; ++c) r1[b * d + c] = r2[b * d + c] = 0.0;  // no row beyond the mean
+      }
+      active[b] = b;
     }
-    for (; i < n; ++i) s0 += a[i] * b[i];
-    return (s0 + s1) + (s2 + s3);
+    for (index l = nb * d; l < lanes; ++l) {  // padding lanes: zeros, never read back
+      for (index n = 0; n < hs; ++n) s[n * lanes + l] = 0.0;
+      for (index n = 0; n < hd; ++n) df[n * lanes + l] = 0.0;
+      r0[l] = r1[l] = r2[l] = 0.0;
+    }
+    for (index l = 0; l < lanes; ++l) nz[l] = doubt[l] = 0.0;
+
+    index na = nb;      // active starts, packed at lanes [0, na·d)
+    index width = lanes;
+    index k = 0;        // rows [0, k) are done for every active lane
+    index block = 2;
+    const double scale = scale_, err = g.err, hi_cut = g.decide_hi, lo_cut = g.decide_lo;
+    while (true) {
+      const index end = std::min(k + block, h);
+      const index ne = (end - k + 1) / 2, no = (end - k) / 2;  // even rows k, k + 2, …; odd rows k + 1, …
+      dct_product<double, W, R>(geo.even.data() + (k / 2) * hs, ne, hs, s, lanes, ce, lanes, width);
+      if (no > 0) dct_product<double, W, R>(geo.odd.data() + (k / 2) * hd, no, hd, df, lanes, co, lanes, width);
+      for (index kk = k; kk < end; ++kk) {
+        const double* xk = ((kk - k) % 2 == 0 ? ce : co) + ((kk - k) / 2) * lanes;
+        decide_row(xk, r0, r1, r2, nz, doubt, width, scale, err, hi_cut, lo_cut, geo.mu[kk]);
+      }
+      k = end;
+      if (k < h) {
+        tail_bounds(r0, r1, r2, tail, width, g.iw0, g.w1(k), g.w2(k), static_cast<double>(h - k));
+      } else {
+        for (index l = 0; l < width; ++l) tail[l] = 0;
+      }
+      // Decide each active start; keep the undecided ones packed at the front.
+      index kept = 0;
+      for (index a = 0; a < na; ++a) {
+        const index b = active[a];
+        const index base = a * d;
+        double sure = 0, unsure = 0;
+        std::int32_t rest = 0;
+        for (index c = 0; c < d; ++c) {
+          sure += nz[base + c];
+          unsure += doubt[base + c];
+          rest += tail[base + c];
+        }
+        batch_count& o = out[static_cast<std::size_t>(b)];
+        o.lo = static_cast<index>(sure);
+        o.hi = o.lo + rest;
+        o.unsure = unsure > 0;
+        if (o.unsure || rest == 0 || static_cast<double>(o.hi) < target) continue;  // decided
+        if (kept != a) move_lanes(a * d, kept * d, hs, hd, lanes);
+        active[kept++] = b;
+      }
+      if (kept == 0) return;
+      na = kept;
+      width = round_up_lanes(na * d);
+      block = std::min(2 * block, max_block);
+    }
+  }
+
+  // One coefficient row of every lane: counts the symbols it decides non-zero, flags those it cannot decide, and
+  // removes what the row certainly holds from the lane's three energies. Separate restrict-qualified arrays and
+  // selects instead of branches, so that the loop vectorizes.
+  ACTTOK_CHUNK_INLINE static void decide_row(const double* __restrict xk, double* __restrict r0, double* __restrict r1,
+                                             double* __restrict r2, double* __restrict nz, double* __restrict doubt,
+                                             index width, double scale, double err, double hi_cut, double lo_cut,
+                                             double mu) {
+    const double mu2 = mu * mu;
+    for (index l = 0; l < width; ++l) {
+      const double a = std::abs(xk[l]);
+      const double v = std::abs(scale * xk[l]);
+      nz[l] += v > hi_cut ? 1.0 : 0.0;
+      doubt[l] += (v <= hi_cut && v >= lo_cut) ? 1.0 : 0.0;
+      const double lb = a > err ? a - err : 0.0;  // a lower bound on the exact |X|
+      const double l2 = lb * lb;
+      r0[l] -= l2;
+      r1[l] -= mu * l2;
+      r2[l] -= mu2 * l2;
+    }
+  }
+
+  // At most how many rows from k on are non-zero, per lane: ⌊min(h − k, r0·w0, r1·w1, r2·w2)⌋, 0 when negative.
+  ACTTOK_CHUNK_INLINE static void tail_bounds(const double* __restrict r0, const double* __restrict r1,
+                                              const double* __restrict r2, std::int32_t* __restrict tail, index width,
+                                              double w0, double w1, double w2, double cap) {
+    for (index l = 0; l < width; ++l) {
+      // From the cap down: a NaN product (0 · ∞ when τ is 0) fails every comparison and leaves the cap.
+      double v = cap;
+      v = r0[l] * w0 < v ? r0[l] * w0 : v;
+      v = r1[l] * w1 < v ? r1[l] * w1 : v;
+      v = r2[l] * w2 < v ? r2[l] * w2 : v;
+      v = v > 0.0 ? v : 0.0;
+      tail[l] = static_cast<std::int32_t>(v);  // ⌊v⌋ for v ≥ 0
+    }
+  }
+
+  // Moves the lanes [from, from + D) of every per-lane array to [to, to + D) (to < from).
+  ACTTOK_CHUNK_INLINE void move_lanes(index from, index to, index hs, index hd, index lanes) {
+    const index d = d_;
+    for (index n = 0; n < hs; ++n)
+      for (index c = 0; c < d; ++c) fold_s_[static_cast<std::size_t>(n * lanes + to + c)] = fold_s_[static_cast<std::size_t>(n * lanes + from + c)];
+    for (index n = 0; n < hd; ++n)
+      for (index c = 0; c < d; ++c) fold_d_[static_cast<std::size_t>(n * lanes + to + c)] = fold_d_[static_cast<std::size_t>(n * lanes + from + c)];
+    for (auto* v : {&r0_, &r1_, &r2_, &nonzero_, &doubt_})
+      for (index c = 0; c < d; ++c) (*v)[static_cast<std::size_t>(to + c)] = (*v)[static_cast<std::size_t>(from + c)];
   }
 
   index d_;
   index rows_;
   double scale_;
   double max_abs_ = 0;
-  matrix_d padded_;   // rows_×D, rows past the episode repeat its last action
-  matrix_d columns_;  // D×rows_, the same data one dimension per row
-  matrix_d ps_, p0_, p1_, p2_;  // (rows_ + 1)×D prefix sums of x, x², (Δx)², (Δ²x)²
-  matrix_d margin_;             // 4×D absolute margins (x², (Δx)², (Δ²x)², |x| for the mean row)
+  matrix_d padded_;             // rows_×D, rows past the episode repeat its last action
+  matrix_d p0_, p1_, p2_;       // (rows_ + 1)×D prefix sums of x², (Δx)², (Δ²x)²
+  matrix_d margin_;             // 3×D absolute margins of the three energies
   std::vector<length_info> lengths_;  // by window length, built on first use
-  std::vector<double> e0_, e1_, e2_;  // per-dimension scratch
+  std::vector<double> e1_, e2_;       // upper_bound's per-dimension scratch
   std::vector<std::int32_t> bound_;
-  std::vector<double> even_, odd_;    // a folded window column: x_n + x_{h−1−n}, x_n − x_{h−1−n}
-  index rows_used_ = 0;
+  // count_batch's scratch: folded windows (row n, lane = start × D + dimension), a block of coefficient rows, the
+  // per-lane residual energies, decided non-zero symbols, doubt flags and tail bounds; positions of active starts.
+  std::vector<double> fold_s_, fold_d_, coef_e_, coef_o_, r0_, r1_, r2_, nonzero_, doubt_;
+  std::vector<std::int32_t> tail_;
+  std::vector<index> active_;
 };
 
 /// The fast path: identical windows to naive_targeted_windows for a dct2 (full) + scale_round measure.
-/// Per start, the longest prefix of lengths that provably stays below C is found with a few calls to the monotone
-/// bound, searching from the previous start's (neighbouring windows have similar complexity); lengths after it are
-/// counted exactly.
+/// 1. Per start, the longest prefix of lengths that provably stays below C is found with a few calls to the
+///    monotone energy bound (`upper_bound`), searching from the previous start's (neighbours are alike).
+/// 2. Level-synchronous growth: the starts are bucketed by the length they are to try next; for H = 1, 2, …, all
+///    starts at H are counted together (`count_batch`, one wide product per block of coefficient rows). A start
+///    proven below C moves to H + 1 with its count's bracket [lo, hi] (the exact value of count(H) matters only
+///    if H + 1 is the first length to reach C); a start that reaches C has its exact count.
+/// 3. The tie rule `|count(H) − C| < |count(H − 1) − C|` is monotone in count(H − 1) (rounding is monotone), so the
+///    bracket of count(H − 1) decides it unless the bracket straddles the switch; only then is count(H − 1)
+///    measured. A window count_batch cannot decide (rounding boundary) is measured too.
 template <class F>
 [[nodiscard]] std::vector<window> fast_targeted_windows(const complexity_targeted_chunker& k,
                                                         const Eigen::Ref<const matrix_d>& episode, const F& measure) {
@@ -623,11 +790,22 @@ template <class F>
   const double target = *k.target();
   const index longest = k.max_length();
   dct_window_counter counter(episode, starts.back() + longest, measure.quantizer().scale());
-  std::vector<window> out;
-  out.reserve(starts.size());
+  const std::size_t n = starts.size();
+  std::vector<window> out(n);
+  std::vector<index> prev_lo(n, 0), prev_hi(n, 0);  // bracket of count(H − 1) for the length H a start tries next
+  std::vector<std::vector<index>> bucket(static_cast<std::size_t>(longest + 1));  // by next length, start positions
   index skip = 0;  // every length ≤ skip provably stays below C (0: none)
-  for (const index t : starts) {
-    const auto below = [&](index h) { return h == 0 || static_cast<double>(counter.upper_bound(t, h)) < target; };
+  for (std::size_t i = 0; i < n; ++i) {
+    const index t = starts[i];
+    out[i].start = t;
+    index bound = 0;
+    const auto below = [&](index h) {
+      if (h == 0) return true;
+      const index b = counter.upper_bound(t, h);
+      if (static_cast<double>(b) >= target) return false;
+      bound = b;
+      return true;
+    };
     skip = std::min(skip, longest);
     if (below(skip)) {
       while (skip < longest && below(skip + 1)) ++skip;
@@ -635,20 +813,57 @@ template <class F>
       do --skip;
       while (!below(skip));
     }
-    // Noisy windows need most coefficient rows: then the measure's own (vectorized, full) transform is cheaper than
-    // counting row by row here, and equally exact. Decided per start from the previous count's cost.
-    bool dense = false;
-    const auto count = [&](index h) {
-      if (!dense) {
-        const index c = counter.count(t, h);
-        dense = counter.rows_used() * 4 > h * counter.dims();
-        if (c >= 0) return c;
+    if (skip == longest) {  // C is out of reach within max_length rows: the documented cap
+      out[i].length = longest;
+      continue;
+    }
+    if (skip > 0) {
+      (void)below(skip);  // `bound` is now the bound of the longest skipped length
+      prev_hi[i] = bound;
+    }
+    bucket[static_cast<std::size_t>(skip + 1)].push_back(static_cast<index>(i));
+  }
+
+  // Counted together: as many starts as fill about 256 lanes (the scratch then stays in the L2 cache).
+  const index batch = std::max<index>(1, 256 / counter.dims());
+  std::vector<index> ts;
+  std::vector<dct_window_counter::batch_count> counts;
+  for (index h = 1; h <= longest; ++h) {
+    const std::vector<index>& here = bucket[static_cast<std::size_t>(h)];
+    for (std::size_t first = 0; first < here.size(); first += static_cast<std::size_t>(batch)) {
+      const std::size_t last = std::min(here.size(), first + static_cast<std::size_t>(batch));
+      ts.clear();
+      for (std::size_t j = first; j < last; ++j) ts.push_back(starts[static_cast<std::size_t>(here[j])]);
+      counts.assign(ts.size(), {});
+      counter.count_batch(h, ts, target, counts);
+      for (std::size_t j = first; j < last; ++j) {
+        const auto i = static_cast<std::size_t>(here[j]);
+        const index t = starts[i];
+        auto c = counts[j - first];
+        if (c.unsure) c.lo = c.hi = static_cast<index>(measure(counter.view(t, h)));
+        if (static_cast<double>(c.hi) < target) {  // below C for certain
+          if (h == longest) {
+            out[i].length = longest;
+          } else {
+            prev_lo[i] = c.lo;
+            prev_hi[i] = c.hi;
+            bucket[static_cast<std::size_t>(h + 1)].push_back(static_cast<index>(i));
+          }
+          continue;
+        }
+        ACTTOK_ASSERT(c.lo == c.hi);  // count_batch goes on until a window is below C or exact
+        const double current = static_cast<double>(c.lo);
+        // Strict <: on a tie, H − 1 (the shorter chunk) wins, Algorithm 1 line 29 (as targeted_length).
+        const auto keep_with = [&](index previous) {
+          return std::abs(current - target) < std::abs(static_cast<double>(previous) - target);
+        };
+        bool keep = false;
+        if (keep_with(prev_hi[i])) keep = true;         // true for every count(H − 1) ≤ hi
+        else if (!keep_with(prev_lo[i])) keep = false;  // false for every count(H − 1) ≥ lo
+        else keep = keep_with(static_cast<index>(measure(counter.view(t, h - 1))));  // h ≥ 2: count(0) is exact
+        out[i].length = keep ? h : std::max<index>(h - 1, 1);
       }
-      return static_cast<index>(measure(counter.view(t, h)));
-    };
-    const index known = skip;
-    const auto bound = [known](index h) { return h <= known ? index{0} : std::numeric_limits<index>::max(); };
-    out.push_back({t, targeted_length(target, longest, count, bound)});
+    }
   }
   return out;
 }
@@ -669,9 +884,19 @@ void complexity_targeted_chunker::fit(const dataset<double>& normalized, const F
       for (const auto& episode : normalized) {
         const auto ws = calibration.windows(episode.rows());
         detail::dct_window_counter counter(episode, ws.back().start + initial_length_, measure.quantizer().scale());
-        for (const window w : ws) {
-          const index k = counter.count(w.start, w.length);
-          sum += k >= 0 ? k : static_cast<index>(measure(counter.view(w.start, w.length)));
+        // Every window has the initial length: counted together, exactly (target 0: none is "below").
+        std::vector<index> ts;
+        for (const window w : ws) ts.push_back(w.start);
+        std::vector<detail::dct_window_counter::batch_count> counts(ts.size());
+        const auto batch = static_cast<std::size_t>(std::max<index>(1, 256 / counter.dims()));
+        for (std::size_t first = 0; first < ts.size(); first += batch) {
+          const std::size_t size = std::min(batch, ts.size() - first);
+          counter.count_batch(initial_length_, std::span<const index>(ts).subspan(first, size), 0.0,
+                              std::span(counts).subspan(first, size));
+        }
+        for (std::size_t i = 0; i < ts.size(); ++i) {
+          const auto& k = counts[i];
+          sum += k.unsure ? static_cast<index>(measure(counter.view(ts[i], initial_length_))) : k.lo;
           ++n;
         }
       }
@@ -734,3 +959,5 @@ template <class Tokenizer>
 }
 
 }  // namespace acttok
+
+#undef ACTTOK_CHUNK_INLINE

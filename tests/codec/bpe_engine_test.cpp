@@ -307,3 +307,26 @@ TEST_CASE("bpe engine: model validation names the merge") {
                        doctest::Contains("symbol 3 at position 1 of word 1 is outside the alphabet [0, 2)"),
                        acttok::invalid_input);
 }
+
+TEST_CASE("bpe engine: encode of long sequences matches the slow reference") {
+  // long words make deep heaps, many in-place key updates and long merged tokens
+  std::mt19937 rng(4242);
+  std::uniform_int_distribution<token_id> step(-1, 1);
+  std::vector<bpe_word> train(200);
+  for (auto& w : train) {
+    token_id x = 4;
+    for (int i = 0; i < 300; ++i) w.symbols.push_back(x = std::clamp(x + step(rng), 0, 8));
+    w.count = 1;
+  }
+  const auto model = acttok::detail::train_bpe(train, 9, bpe_train_options{400});
+  for (int trial = 0; trial < 6; ++trial) {
+    std::vector<token_id> s;
+    token_id x = 4;
+    for (int i = 0; i < 200 + 100 * trial; ++i) s.push_back(x = std::clamp(x + step(rng), 0, 8));
+    std::vector<token_id> out;
+    model.encode(s, out);
+    CAPTURE(trial);
+    CHECK(out.size() < s.size() / 3);  // the merges really apply
+    CHECK(out == slow_encode(model.merges(), s));
+  }
+}

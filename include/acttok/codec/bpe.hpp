@@ -88,7 +88,7 @@ class bpe {
     detail::bpe_train_options o{options_.vocab_size};
     o.min_frequency = options_.min_frequency;
     o.threads = ctx.threads;
-    model_ = detail::train_bpe(words, static_cast<std::int32_t>(range.size()), o);
+    model_ = detail::train_bpe(std::move(words), static_cast<std::int32_t>(range.size()), o);  // frees words as it loads
     alphabet_ = range;
   }
 

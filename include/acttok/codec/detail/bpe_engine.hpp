@@ -315,9 +315,13 @@ class bpe_model {
   }
 
   /// Encodes base ids by applying merges in rank order, exactly as HF tokenizers `Word::merge_all`
-  /// (models/bpe/word.rs): a min-heap of (rank, position), lowest rank first, leftmost position on ties; an entry
-  /// is stale (skipped) when its symbol was absorbed, has no right neighbour, or the pair there no longer maps to
-  /// the entry's result. Linked arrays, so O(n log n) for n base ids. Appends the tokens to `out`.
+  /// (models/bpe/word.rs): HF pops (rank, position) from a min-heap, lowest rank first, leftmost position on ties,
+  /// and skips an entry when its symbol was absorbed, has no right neighbour, or the pair there no longer maps to
+  /// the entry's result. Here the heap is indexed by position and holds one key per position, the rank of the pair
+  /// that starts there now, updated in place when that pair changes. It pops the same sequence: HF pushes an entry
+  /// on every change of a position's pair, and an older entry of that position can never be live again, because
+  /// each change lengthens the pair's span and a result id has a single expansion (so a single span length).
+  /// Without stale entries a pop is a merge. Linked arrays, O(n log n) for n base ids. Appends the tokens to `out`.
   /// @throws invalid_input  if an id is outside [0, alphabet_size) (callers check first; this stays on anyway)
   void encode(std::span<const token_id> base, std::vector<token_id>& out) const {
     const std::size_t n = base.size();
@@ -330,51 +334,95 @@ class bpe_model {
       return;
     }
     constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
-    // Per-thread scratch: encode runs once per chunk, and allocating four arrays each time costs more than the
+    // Per-thread scratch: encode runs once per chunk, and allocating the arrays each time costs more than the
     // merging itself on chunks of a few dozen symbols.
     thread_local encode_scratch scratch;
     std::vector<token_id>& sym = scratch.sym;
     std::vector<std::uint32_t>& next = scratch.next;
     std::vector<std::uint32_t>& prev = scratch.prev;
-    std::vector<std::uint64_t>& heap = scratch.heap;
+    std::vector<std::uint64_t>& heap = scratch.heap;  // keys rank << 32 | position: lowest rank, then leftmost
+    std::vector<std::uint32_t>& slot = scratch.slot;  // position -> its index in heap, or none
     sym.assign(base.begin(), base.end());
     next.resize(n);
     prev.resize(n);
+    slot.assign(n, none);
+    heap.clear();
     for (std::size_t i = 0; i < n; ++i) {
       next[i] = i + 1 < n ? static_cast<std::uint32_t>(i + 1) : none;
       prev[i] = i > 0 ? static_cast<std::uint32_t>(i - 1) : none;
     }
-    // heap key = rank << 32 | position: the smallest key is the lowest rank, then the leftmost position
-    heap.clear();
-    auto push = [&](std::uint32_t pos) {
-      const std::uint32_t r = rank(sym[pos], sym[next[pos]]);
-      if (r != bpe_pair_table::npos) {
-        heap.push_back((std::uint64_t{r} << 32) | pos);
-        std::push_heap(heap.begin(), heap.end(), std::greater<>{});
+    const auto place = [&](std::size_t i, std::uint64_t key) {
+      heap[i] = key;
+      slot[static_cast<std::size_t>(key & 0xFFFFFFFFU)] = static_cast<std::uint32_t>(i);
+    };
+    const auto sift_up = [&](std::size_t i) {
+      const std::uint64_t key = heap[i];
+      while (i > 0 && key < heap[(i - 1) / 2]) {
+        place(i, heap[(i - 1) / 2]);
+        i = (i - 1) / 2;
       }
+      place(i, key);
+    };
+    const auto sift_down = [&](std::size_t i) {
+      const std::uint64_t key = heap[i];
+      const std::size_t size = heap.size();
+      while (true) {
+        std::size_t c = 2 * i + 1;
+        if (c >= size) break;
+        if (c + 1 < size && heap[c + 1] < heap[c]) ++c;
+        if (heap[c] >= key) break;
+        place(i, heap[c]);
+        i = c;
+      }
+      place(i, key);
+    };
+    const auto erase = [&](std::uint32_t pos) {
+      const std::uint32_t i = slot[pos];
+      if (i == none) return;
+      slot[pos] = none;
+      const std::uint64_t last = heap.back();
+      heap.pop_back();
+      if (i == heap.size()) return;
+      heap[i] = last;
+      sift_up(i);
+      sift_down(slot[static_cast<std::size_t>(last & 0xFFFFFFFFU)]);
+    };
+    // The pair starting at pos changed: give pos its new key, or drop it when no merge applies.
+    const auto update = [&](std::uint32_t pos) {
+      const std::uint32_t r = next[pos] == none ? bpe_pair_table::npos : rank(sym[pos], sym[next[pos]]);
+      if (r == bpe_pair_table::npos) {
+        erase(pos);
+        return;
+      }
+      const std::uint64_t key = (std::uint64_t{r} << 32) | pos;
+      std::uint32_t i = slot[pos];
+      if (i == none) {
+        i = static_cast<std::uint32_t>(heap.size());
+        heap.push_back(key);
+      }
+      heap[i] = key;
+      sift_up(i);
+      sift_down(slot[pos]);
     };
     for (std::size_t i = 0; i + 1 < n; ++i) {
       const std::uint32_t r = rank(sym[i], sym[i + 1]);
       if (r != bpe_pair_table::npos) heap.push_back((std::uint64_t{r} << 32) | i);
     }
-    std::make_heap(heap.begin(), heap.end(), std::greater<>{});
+    // bottom-up heap construction, O(n)
+    for (std::size_t i = 0; i < heap.size(); ++i)
+      slot[static_cast<std::size_t>(heap[i] & 0xFFFFFFFFU)] = static_cast<std::uint32_t>(i);
+    for (std::size_t i = heap.size() / 2; i-- > 0;) sift_down(i);
     while (!heap.empty()) {
-      std::pop_heap(heap.begin(), heap.end(), std::greater<>{});
-      const std::uint64_t top = heap.back();
-      heap.pop_back();
+      const std::uint64_t top = heap[0];
       const auto pos = static_cast<std::uint32_t>(top & 0xFFFFFFFFU);
-      const token_id result = merges_[static_cast<std::size_t>(top >> 32)].result;
-      if (sym[pos] < 0 || next[pos] == none) continue;  // absorbed, or the last symbol
       const std::uint32_t right = next[pos];
-      // HF checks the result id, not the rank: the entry is live iff the pair here still maps to that result
-      const std::uint32_t r = rank(sym[pos], sym[right]);
-      if (r == bpe_pair_table::npos || merges_[r].result != result) continue;
-      sym[pos] = result;
+      sym[pos] = merges_[static_cast<std::size_t>(top >> 32)].result;
       sym[right] = -1;
+      erase(right);
       next[pos] = next[right];
       if (next[pos] != none) prev[next[pos]] = pos;
-      if (prev[pos] != none) push(prev[pos]);
-      if (next[pos] != none) push(pos);
+      update(pos);
+      if (prev[pos] != none) update(prev[pos]);
     }
     for (std::uint32_t i = 0; i != none; i = next[i]) out.push_back(sym[i]);
   }
@@ -394,7 +442,7 @@ class bpe_model {
  private:
   struct encode_scratch {
     std::vector<token_id> sym;
-    std::vector<std::uint32_t> next, prev;
+    std::vector<std::uint32_t> next, prev, slot;
     std::vector<std::uint64_t> heap;
   };
 

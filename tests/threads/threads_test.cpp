@@ -1,0 +1,196 @@
+// SPDX-License-Identifier: Apache-2.0
+// Thread safety: one fitted tokenizer of each paradigm, used const from many std::threads at once (encode and
+// decode interleaved), gives exactly the single-threaded results. Run under ThreadSanitizer by `.ci/test --tsan`.
+#include <doctest/doctest.h>
+
+#include <atomic>
+#include <cstring>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "acttok/any_tokenizer.hpp"
+#include "acttok/hf.hpp"
+#include "acttok/paradigms.hpp"
+
+using acttok::matrix_d;
+
+namespace {
+
+constexpr unsigned kThreads = 8;
+
+acttok::dataset<double> walks(int episodes, int steps, int dims, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 0.05);
+  acttok::dataset<double> data;
+  for (int e = 0; e < episodes; ++e) {
+    matrix_d ep(steps, dims);
+    for (int d = 0; d < dims; ++d) ep(0, d) = n(rng) * 10;
+    for (int t = 1; t < steps; ++t)
+      for (int d = 0; d < dims; ++d) ep(t, d) = ep(t - 1, d) + n(rng);
+    data.push_back(ep);
+  }
+  return data;
+}
+
+const acttok::dataset<double>& training() {
+  static const auto data = walks(8, 60, 4, 11);
+  return data;
+}
+
+bool same_bits(const matrix_d& a, const matrix_d& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.data(), b.data(), static_cast<std::size_t>(a.size()) * sizeof(double)) == 0;
+}
+
+/// Chunks of three training episodes, cut by the tokenizer's own chunker (inside the fitted ranges, so every
+/// paradigm encodes them and decodes its own codes).
+template <class Tok>
+std::vector<matrix_d> chunks_of(const Tok& tok) {
+  std::vector<matrix_d> out;
+  for (std::size_t e = 0; e < 3; ++e)
+    for (auto& c : tok.chunk(training()[e])) out.push_back(std::move(c));
+  return out;
+}
+
+/// Every thread walks all chunks from its own starting point, encoding and decoding each and comparing with the
+/// single-threaded results; a start barrier makes the threads really overlap. Returns the number of mismatches.
+template <class Tok>
+int hammer(const Tok& tok, const std::vector<matrix_d>& chunks, const std::vector<typename Tok::code>& codes,
+           const std::vector<matrix_d>& decoded) {
+  std::atomic<int> mismatches{0};
+  std::atomic<unsigned> ready{0};
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < kThreads; ++t)
+    pool.emplace_back([&, t] {
+      ready.fetch_add(1);
+      while (ready.load() < kThreads) std::this_thread::yield();
+      for (std::size_t k = 0; k < chunks.size(); ++k) {
+        const std::size_t i = (k + t * 7) % chunks.size();
+        if (tok.encode(chunks[i]) != codes[i]) mismatches.fetch_add(1);
+        const auto r = tok.try_decode(codes[i]);
+        if (!r || !same_bits(r.value(), decoded[i])) mismatches.fetch_add(1);
+      }
+    });
+  for (auto& th : pool) th.join();
+  return mismatches.load();
+}
+
+template <class Tok>
+void check_concurrent_use(const Tok& tok) {
+  const auto chunks = chunks_of(tok);
+  REQUIRE(chunks.size() >= 16);
+  std::vector<typename Tok::code> codes;
+  std::vector<matrix_d> decoded;
+  for (const auto& c : chunks) {
+    codes.push_back(tok.encode(c));
+    decoded.push_back(tok.decode(codes.back()));
+  }
+  CHECK(hammer(tok, chunks, codes, decoded) == 0);
+
+  // The batch forms on many workers agree with the single forms too.
+  const auto batch = tok.encode_batch(chunks, kThreads);
+  CHECK(batch == codes);
+  const auto back = tok.decode_batch(codes, {}, kThreads);
+  REQUIRE(back.size() == decoded.size());
+  for (std::size_t i = 0; i < back.size(); ++i) CHECK(same_bits(back[i], decoded[i]));
+}
+
+template <class Tok>
+Tok fitted(Tok tok) {
+  tok.fit(training(), {.threads = 1});
+  return tok;
+}
+
+}  // namespace
+
+TEST_CASE("a fitted FAST tokenizer is safe to share between threads") {
+  check_concurrent_use(fitted(acttok::make_fast({.horizon = 10, .stride = 3, .vocab_size = 256})));
+}
+
+TEST_CASE("a fitted FAST tokenizer with the Hugging Face codec is safe to share between threads") {
+  check_concurrent_use(fitted(acttok::make_fast_hf({.horizon = 10, .stride = 3, .vocab_size = 256})));
+}
+
+TEST_CASE("a fitted VQ tokenizer is safe to share between threads") {
+  check_concurrent_use(fitted(acttok::make_vq({.horizon = 6, .stride = 3, .layers = 3, .codes = 32})));
+}
+
+TEST_CASE("a fitted binning tokenizer is safe to share between threads") {
+  check_concurrent_use(fitted(acttok::make_binning({.horizon = 4, .stride = 2})));
+  check_concurrent_use(fitted(acttok::make_binning({.horizon = 1, .vocab_size = 32000})));
+}
+
+TEST_CASE("a fitted B-spline tokenizer is safe to share between threads") {
+  check_concurrent_use(fitted(acttok::make_bspline({.horizon = 10, .stride = 3})));
+}
+
+TEST_CASE("a fitted Fourier flow tokenizer is safe to share between threads") {
+  check_concurrent_use(fitted(acttok::make_fourier_flow({.horizon = 10, .stride = 3})));
+}
+
+TEST_CASE("DCT bases first built by many threads at once are the single-threaded ones") {
+  // Lengths no other test uses, so the basis cache builds each one while all threads ask for it; lengths 600+
+  // take the cache's locked overflow path, the others its lock-free slots. The expected values are computed
+  // afterwards, single-threaded, from the same (now cached) bases. (Whole-pipeline encodes of such long chunks
+  // would leave the fitted alphabet, so this drives the transform the tokenizers share.)
+  const acttok::dct2 dct;
+  const auto walk = walks(1, 700, 4, 13).front();
+  const std::vector<acttok::index> lengths = {37, 41, 43, 47, 53, 59, 601, 613};
+  std::vector<std::vector<matrix_d>> forward(kThreads), inverse(kThreads);
+  std::vector<std::vector<acttok::matrix_f>> forward_f(kThreads);
+  std::atomic<unsigned> ready{0};
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < kThreads; ++t)
+    pool.emplace_back([&, t] {
+      ready.fetch_add(1);
+      while (ready.load() < kThreads) std::this_thread::yield();
+      for (std::size_t k = 0; k < lengths.size(); ++k) {
+        const acttok::index n = lengths[(k + t) % lengths.size()];
+        forward[t].push_back(dct.forward(matrix_d(walk.topRows(n))));
+        forward_f[t].push_back(dct.forward(acttok::matrix_f(walk.topRows(n).cast<float>())));
+        inverse[t].push_back(dct.inverse(forward[t].back(), n));
+      }
+    });
+  for (auto& th : pool) th.join();
+  for (unsigned t = 0; t < kThreads; ++t)
+    for (std::size_t k = 0; k < lengths.size(); ++k) {
+      const acttok::index n = lengths[(k + t) % lengths.size()];
+      const matrix_d chunk = walk.topRows(n);
+      CHECK(same_bits(forward[t][k], dct.forward(chunk)));
+      CHECK(forward_f[t][k] == dct.forward(acttok::matrix_f(chunk.cast<float>())));
+      CHECK(same_bits(inverse[t][k], dct.inverse(dct.forward(chunk), n)));
+    }
+}
+
+TEST_CASE("fit on many threads gives the tokenizer fit on one") {
+  for (const char* name : {"fast", "vq", "binning", "fourier-flow", "bspline"}) {
+    CAPTURE(name);
+    auto one = acttok::any_tokenizer::make(name, {.horizon = 8, .stride = 2, .vocab_size = 200});
+    auto many = acttok::any_tokenizer::make(name, {.horizon = 8, .stride = 2, .vocab_size = 200});
+    one.fit(training(), {.threads = 1});
+    many.fit(training(), {.threads = kThreads});
+    CHECK(one.to_json().dump() == many.to_json().dump());
+  }
+}
+
+TEST_CASE("one any_tokenizer shared by threads, each decoding and encoding") {
+  auto tok = acttok::any_tokenizer::make("fast", {.horizon = 10, .stride = 3, .vocab_size = 256});
+  tok.fit(training());
+  const acttok::any_tokenizer& shared = tok;
+  const auto chunks = shared.chunk(training()[5]);
+  std::vector<acttok::any_code> codes;
+  for (const auto& c : chunks) codes.push_back(shared.encode(c));
+  std::atomic<int> mismatches{0};
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < kThreads; ++t)
+    pool.emplace_back([&] {
+      for (std::size_t i = 0; i < chunks.size(); ++i) {
+        if (shared.encode(chunks[i]) != codes[i]) mismatches.fetch_add(1);
+        if (!shared.try_decode(codes[i])) mismatches.fetch_add(1);
+      }
+    });
+  for (auto& th : pool) th.join();
+  CHECK(mismatches.load() == 0);
+}

@@ -1,0 +1,106 @@
+// SPDX-License-Identifier: Apache-2.0
+// Test support for the bad-input table: small fitted tokenizers of every paradigm and scratch files.
+#pragma once
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <string>
+#include <system_error>
+
+#include "../support/data.hpp"
+#include "acttok/any_tokenizer.hpp"
+#include "acttok/codec/hf_bpe.hpp"
+#include "acttok/hf.hpp"
+#include "acttok/paradigms.hpp"
+
+namespace acttok::test {
+
+inline dataset<double> walks(int episodes, int steps, int dims, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 0.05);
+  dataset<double> data;
+  for (int e = 0; e < episodes; ++e) {
+    matrix_d ep(steps, dims);
+    for (int d = 0; d < dims; ++d) ep(0, d) = n(rng) * 10;
+    for (int t = 1; t < steps; ++t)
+      for (int d = 0; d < dims; ++d) ep(t, d) = ep(t - 1, d) + n(rng);
+    data.push_back(ep);
+  }
+  return data;
+}
+
+/// D = 3 training data shared by the tests.
+inline const dataset<double>& training() {
+  static const auto data = walks(6, 50, 3, 21);
+  return data;
+}
+
+template <class Tok>
+Tok fit_on_training(Tok t) {
+  t.fit(training(), {.threads = 1});
+  return t;
+}
+
+inline const fast& fitted_fast() {
+  static const fast t = fit_on_training(make_fast({.horizon = 8, .stride = 2, .vocab_size = 200}));
+  return t;
+}
+inline const fast_hf& fitted_fast_hf() {
+  static const fast_hf t = fit_on_training(make_fast_hf({.horizon = 8, .stride = 2, .vocab_size = 200}));
+  return t;
+}
+inline const vq& fitted_vq() {
+  static const vq t = fit_on_training(make_vq({.horizon = 4, .stride = 2, .layers = 3, .codes = 16}));
+  return t;
+}
+inline const binning& fitted_binning() {
+  static const binning t = fit_on_training(make_binning({.horizon = 2}));
+  return t;
+}
+inline const bspline_tokenizer& fitted_bspline() {
+  static const bspline_tokenizer t = fit_on_training(make_bspline({.horizon = 10, .bins = 64}));
+  return t;
+}
+inline const fourier_flow& fitted_fourier_flow() {
+  static const fourier_flow t = fit_on_training(make_fourier_flow({.horizon = 8}));
+  return t;
+}
+
+/// The first training chunk of a tokenizer's own horizon.
+template <class Tok>
+matrix_d first_chunk(const Tok& t) {
+  return t.chunk(training()[0]).front();
+}
+
+inline std::string slurp(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+inline void spit(const std::filesystem::path& file, const std::string& bytes) {
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  out << bytes;
+}
+
+/// A fresh scratch directory, removed with the object.
+struct scratch {
+  std::filesystem::path path;
+  explicit scratch(const std::string& tag)
+      : path(std::filesystem::temp_directory_path() / ("acttok_badinput_" + tag + "_" + std::to_string(::getpid()))) {
+    std::filesystem::remove_all(path);
+    std::filesystem::create_directories(path);
+  }
+  scratch(const scratch&) = delete;
+  scratch& operator=(const scratch&) = delete;
+  ~scratch() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  [[nodiscard]] std::filesystem::path operator/(const std::string& name) const { return path / name; }
+};
+
+}  // namespace acttok::test

@@ -13,6 +13,7 @@
 #include "acttok/core/serialize.hpp"
 #include "acttok/core/types.hpp"
 #include "acttok/normalize/concepts.hpp"
+#include "acttok/normalize/detail/affine.hpp"  // detail::check_dataset
 #include "acttok/quantize/concepts.hpp"
 #include "acttok/transform/concepts.hpp"
 

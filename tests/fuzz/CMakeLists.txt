@@ -1,0 +1,41 @@
+# SPDX-License-Identifier: Apache-2.0
+# libFuzzer targets, one executable per fuzz_<name>.cpp, under AddressSanitizer + UndefinedBehaviorSanitizer.
+# Configure with clang: CXX=clang++ cmake -S . -B build-fuzz -DACTTOK_BUILD_FUZZERS=ON (see .ci/fuzz).
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "ACTTOK_BUILD_FUZZERS=ON needs clang (libFuzzer); configure with CXX=clang++ "
+                      "(found ${CMAKE_CXX_COMPILER_ID})")
+endif()
+
+enable_language(C)  # FindHDF5 probes the C wrapper with a C program
+find_package(HDF5 REQUIRED COMPONENTS C)
+
+set(ACTTOK_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+file(GLOB ACTTOK_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+set(ACTTOK_FUZZ_TARGETS "")
+foreach(source IN LISTS ACTTOK_FUZZ_SOURCES)
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE acttok::acttok)
+  acttok_project_target(${name})
+  # -UNDEBUG: keep ACTTOK_ASSERT and Eigen's bounds assertions live, so an internal invariant broken by hostile
+  # input is a finding even in an optimized build.
+  target_compile_options(${name} PRIVATE ${ACTTOK_FUZZ_FLAGS} -UNDEBUG -g)
+  target_link_options(${name} PRIVATE ${ACTTOK_FUZZ_FLAGS})
+  list(APPEND ACTTOK_FUZZ_TARGETS ${name})
+  # Saved crashers stay fixed: each target replays its regression inputs once (-runs=0 runs the corpus only).
+  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+    add_test(NAME fuzz_regressions.${name}
+             COMMAND ${name} -runs=0 ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+  endif()
+endforeach()
+
+target_link_libraries(fuzz_hdf5 PRIVATE HDF5::HDF5)
+target_compile_definitions(fuzz_hdf5 PRIVATE ACTTOK_WITH_HDF5)
+
+# Writes seed inputs (valid codes of the targets' fitted tokenizers, saved tokenizer files, HF directories, CSV
+# files); tests/fuzz/generate_corpus.py runs it and adds NumPy / HDF5 seeds and the committed fixtures.
+add_executable(acttok_fuzz_seeds ${CMAKE_CURRENT_SOURCE_DIR}/seeds.cpp)
+target_link_libraries(acttok_fuzz_seeds PRIVATE acttok::acttok)
+acttok_project_target(acttok_fuzz_seeds)
+
+add_custom_target(acttok_fuzzers DEPENDS ${ACTTOK_FUZZ_TARGETS} acttok_fuzz_seeds)

@@ -4,6 +4,8 @@
 
 #include <doctest/doctest.h>
 
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -88,6 +90,40 @@ TEST_CASE("hf_bpe: to_json / from_json round-trips the model and its flags") {
   json bad = c.to_json();
   bad["merges"][0] = json::array({0, 99});
   CHECK_THROWS_WITH_AS((void)hf_bpe::from_json(bad), doctest::Contains("merges[0] names id 99"), format_error);
+}
+
+// Fuzz finding F4: j.at("options") let nlohmann's json::out_of_range escape instead of a format_error.
+TEST_CASE("hf_bpe: a missing or ill-typed options field is a format_error naming it (fuzz F4)") {
+  const json good = small_codec().to_json();
+  json bad = good;
+  bad.erase("options");
+  CHECK_THROWS_WITH_AS((void)hf_bpe::from_json(bad), "hf_bpe::from_json: field 'options' is missing", format_error);
+  bad["options"] = 3;
+  CHECK_THROWS_WITH_AS((void)hf_bpe::from_json(bad), "hf_bpe::from_json: field 'options' is number, expected an object",
+                       format_error);
+  bad = good;
+  bad["options"].erase("min_frequency");
+  CHECK_THROWS_WITH_AS((void)hf_bpe::from_json(bad), "hf_bpe::from_json: options: field 'min_frequency' is missing",
+                       format_error);
+  bad = good;
+  bad["options"]["full_alphabet"] = "yes";
+  CHECK_THROWS_WITH_AS((void)hf_bpe::from_json(bad),
+                       doctest::Contains("hf_bpe::from_json: options: field 'full_alphabet' has the wrong type"),
+                       format_error);
+  bad = good;
+  bad["options"]["vocab_size"] = 2.5;
+  CHECK_THROWS_WITH_AS((void)hf_bpe::from_json(bad), doctest::Contains("field 'vocab_size' is 2.5, expected an integer"),
+                       format_error);
+
+  // The saved fuzz input (a checksum-fixed acttok file, after one leading fuzzer byte): its codec has no options.
+  std::ifstream in(std::string(ACTTOK_FIXTURE_DIR) +
+                       "/../fuzz/regressions/fuzz_tokenizer_load/hf_bpe_missing_options_escapes_as_json_out_of_range",
+                   std::ios::binary);
+  REQUIRE(in);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const json file = json::parse(bytes.substr(1));
+  CHECK_THROWS_WITH_AS((void)hf_bpe::from_json(file.at("tokenizer").at("codec")),
+                       "hf_bpe::from_json: field 'options' is missing", format_error);
 }
 
 TEST_CASE("hf_bpe: clean_up_tokenization_spaces applies transformers' replacements on decode") {

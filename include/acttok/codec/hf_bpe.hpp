@@ -311,12 +311,15 @@ class hf_bpe {
     constexpr std::string_view where = "hf_bpe::from_json";
     const auto k = detail::get_field<std::string>(j, where, "kind");
     if (k != kind) detail::raise<format_error>(where, ": kind is '", k, "', expected '", kind, "'");
-    const json& o = j.at("options");
+    // get_field, not j.at: a missing or non-object "options" must be a format_error, not json::out_of_range
+    const auto o = detail::get_field<json>(j, where, "options");
+    if (!o.is_object()) detail::raise<format_error>(where, ": field 'options' is ", o.type_name(), ", expected an object");
+    constexpr std::string_view in_options = "hf_bpe::from_json: options";
     hf_bpe_options opt;
-    opt.vocab_size = detail::get_field<std::int64_t>(o, where, "vocab_size");
-    opt.min_frequency = detail::get_field<std::uint64_t>(o, where, "min_frequency");
-    opt.max_token_length = detail::get_field<std::size_t>(o, where, "max_token_length");
-    opt.full_alphabet = detail::get_field<bool>(o, where, "full_alphabet");
+    opt.vocab_size = detail::get_field<std::int64_t>(o, in_options, "vocab_size");
+    opt.min_frequency = detail::get_field<std::uint64_t>(o, in_options, "min_frequency");
+    opt.max_token_length = detail::get_field<std::size_t>(o, in_options, "max_token_length");
+    opt.full_alphabet = detail::get_field<bool>(o, in_options, "full_alphabet");
     const auto vocab_j = detail::get_field<json>(j, where, "vocab");
     const auto merges_j = detail::get_field<json>(j, where, "merges");
     if (!vocab_j.is_array()) detail::raise<format_error>(where, ": field 'vocab' must be an array of strings");

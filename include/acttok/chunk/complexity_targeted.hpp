@@ -361,6 +361,9 @@ struct dct_length_geometry {
   // Even rows 2j on the ⌈h/2⌉ sums x_n + x_{h−1−n} (the middle sample alone when h is odd), odd rows 2j + 1 on the
   // ⌊h/2⌋ differences x_n − x_{h−1−n}; row-major, the same values as the basis.
   std::vector<double> even, odd;
+  // Lower bounds on Σ_{i=1}^{j} μ_i and Σ_{i=1}^{j} μ_i², j in [0, h): the least energy j non-zero rows above the
+  // mean need (in units of τ²), rounded down by (h + 8)·8u so that they never exceed the exact sums.
+  std::vector<double> cum1, cum2;
 
   [[nodiscard]] static const dct_length_geometry& of(index h) {
     struct build {
@@ -375,6 +378,17 @@ struct dct_length_geometry {
           for (index i = 0; i < n_even; ++i) g.even[static_cast<std::size_t>(j * n_even + i)] = g.basis[2 * j * n + i];
         for (index j = 0; j < n_odd; ++j)
           for (index i = 0; i < n_odd; ++i) g.odd[static_cast<std::size_t>(j * n_odd + i)] = g.basis[(2 * j + 1) * n + i];
+        g.cum1.assign(static_cast<std::size_t>(n), 0.0);
+        g.cum2.assign(static_cast<std::size_t>(n), 0.0);
+        const double down = 1.0 - 8.0 * static_cast<double>(n + 8) * std::numeric_limits<double>::epsilon();
+        double s1 = 0, s2 = 0;
+        for (index j = 1; j < n; ++j) {
+          const double m = g.mu[j];
+          s1 += m;
+          s2 += m * m;
+          g.cum1[static_cast<std::size_t>(j)] = s1 * down;
+          g.cum2[static_cast<std::size_t>(j)] = s2 * down;
+        }
         return g;
       }
     };
@@ -410,6 +424,7 @@ class dct_window_counter {
     for (index r = n; r < rows_; ++r) padded_.row(r) = episode.row(n - 1);
     max_abs_ = padded_.cwiseAbs().maxCoeff();
     // Prefix sums, one row per time so that a window's D values are adjacent: of x², (Δx)² and (Δ²x)².
+    ps_.setZero(rows_ + 1, d_);
     p0_.setZero(rows_ + 1, d_);
     p1_.setZero(rows_ + 1, d_);
     p2_.setZero(rows_ + 1, d_);
@@ -421,6 +436,7 @@ class dct_window_counter {
         const double x = x0[c];
         const double d1 = x1[c] - x;
         const double d2 = i + 2 < rows_ ? x2[c] - 2.0 * x1[c] + x : 0.0;
+        ps_(i + 1, c) = ps_(i, c) + x;
         p0_(i + 1, c) = p0_(i, c) + x * x;
         p1_(i + 1, c) = p1_(i, c) + d1 * d1;
         p2_(i + 1, c) = p2_(i, c) + d2 * d2;
@@ -429,14 +445,16 @@ class dct_window_counter {
     // Rounding of a window's energy: the prefix sums' (≤ rows·u·their total, twice for a difference) plus each
     // difference term's (≤ 64·u·max|x|² per term, added per window length as length_info::term).
     const double f = 8.0 * static_cast<double>(rows_ + 4) * unit_roundoff;
-    margin_.resize(3, d_);
+    margin_.resize(4, d_);
     for (index c = 0; c < d_; ++c) {
+      margin_(3, c) = f * padded_.col(c).cwiseAbs().sum();  // of a window's Σx
       margin_(0, c) = f * p0_(rows_, c);
       margin_(1, c) = f * p1_(rows_, c);
       margin_(2, c) = f * p2_(rows_, c);
     }
     lengths_.resize(static_cast<std::size_t>(rows_ + 1));
     const auto ds = static_cast<std::size_t>(d_);
+    e0_.resize(ds);
     e1_.resize(ds);
     e2_.resize(ds);
     bound_.resize(ds);
@@ -452,14 +470,24 @@ class dct_window_counter {
   }
 
   /// An upper bound on the count of every window [t, t + h'), 1 ≤ h' ≤ h (never below the measure's count), so
-  /// non-decreasing in h. The energies grow with the window and the weights 1/(μ_k τ²) grow with h, so the bound
-  /// at h covers the shorter windows; ‖Lx‖²'s end term is replaced by a bound monotone in h:
+  /// non-decreasing in h; the search stops once the bound reaches `limit` (it then returns a value ≥ limit).
+  /// Per dimension: the mean row, plus at most j rows above it, where j rows need (in units of τ²) energy at
+  /// least j in Σ_{k≥1} X_k² = Σx² − (Σx)²/h, at least Σ_{i≤j} μ_i in Σ μ_k X_k² = Σ(Δx)² and at least
+  /// Σ_{i≤j} μ_i² in Σ μ_k² X_k² = ‖Lx‖² (the cheapest rows are the lowest, μ increasing), so the largest j
+  /// meeting all three bounds the rest. Why it covers h' ≤ h: each energy only grows with the window, μ_i and τ
+  /// only shrink as h grows. ‖Lx‖²'s end term is replaced by a bound monotone in h:
   /// (Δx)²_{t+h'−2} ≤ 2(Δx)²_t + 2(h'−2)·Σ(Δ²x)² (Cauchy–Schwarz), so ‖Lx‖² ≤ 3(Δx)²_t + (2h − 1)·Σ(Δ²x)².
-  [[nodiscard]] index upper_bound(index t, index h) {
+  [[nodiscard]] index upper_bound(index t, index h, index limit = std::numeric_limits<index>::max()) {
     ACTTOK_ASSERT(t >= 0 && h >= 1 && t + h <= rows_);
     if (h == 1) return d_;  // one coefficient per dimension
     const length_info& g = info(h);
+    const dct_length_geometry& geo = *g.geometry;
     const index d = d_;
+    const double u = unit_roundoff, hd = static_cast<double>(h), iw = g.iw0;
+    const double* sa = ps_.data() + t * d;
+    const double* sb = ps_.data() + (t + h) * d;
+    const double* qa = p0_.data() + t * d;
+    const double* qb = p0_.data() + (t + h) * d;
     const double* a1 = p1_.data() + t * d;
     const double* b1 = p1_.data() + (t + h - 1) * d;
     const double* a2 = p2_.data() + t * d;
@@ -468,28 +496,32 @@ class dct_window_counter {
     const double grow = static_cast<double>(2 * h - 1);
     for (index c = 0; c < d; ++c) {
       const auto cs = static_cast<std::size_t>(c);
+      // Σx² − (Σx)²/h from above: Σx² rounded up, |Σx| rounded down by its margin and the subtraction's rounding.
+      const double sum = sb[c] - sa[c];
+      const double low = std::max(std::abs(sum) * (1.0 - 2.0 * u) - 2.0 * margin_(3, c), 0.0);
+      const double sq = std::max(qb[c] - qa[c], 0.0) + margin_(0, c) + g.term;
+      e0_[cs] = std::max(sq - low * low / hd * (1.0 - 4.0 * u), 0.0) * (1.0 + 2.0 * u) * iw;
       const double first = x[d + c] - x[c];
-      e1_[cs] = std::max(b1[c] - a1[c], 0.0) + margin_(1, c) + g.term;
-      e2_[cs] = 3.0 * first * first * (1.0 + 4.0 * unit_roundoff) +
-                grow * (std::max(b2[c] - a2[c], 0.0) + margin_(2, c) + g.term);
-      bound_[cs] = static_cast<std::int32_t>(h);
+      e1_[cs] = (std::max(b1[c] - a1[c], 0.0) + margin_(1, c) + g.term) * iw;
+      e2_[cs] = (3.0 * first * first * (1.0 + 4.0 * u) + grow * (std::max(b2[c] - a2[c], 0.0) + margin_(2, c) + g.term)) * iw;
+      bound_[cs] = 0;
     }
-    // Rows below k0 may all be non-zero; rows from k0 on are bounded by the energies. A few k0 suffice: a looser
-    // choice only weakens the bound.
-    const index last = std::min<index>(h - 1, 8);
-    const double cap = static_cast<double>(h);
-    for (index k0 = 1; k0 <= last; ++k0) {
-      const double w1 = g.w1(k0), w2 = g.w2(k0);
-      const auto k0i = static_cast<std::int32_t>(k0);
-      for (std::size_t c = 0; c < static_cast<std::size_t>(d); ++c) {
-        double v = cap;  // from the cap down: a NaN product (0 · ∞) fails the comparisons and leaves the cap
-        v = e1_[c] * w1 < v ? e1_[c] * w1 : v;
-        v = e2_[c] * w2 < v ? e2_[c] * w2 : v;
-        bound_[c] = std::min(bound_[c], k0i + static_cast<std::int32_t>(v));  // v ≥ 0: truncation is ⌊v⌋
+    // Rows above the mean, one j at a time (NaN energies, when τ is 0, make every j possible: the cap h − 1).
+    index total = d;
+    const std::size_t ds = static_cast<std::size_t>(d);
+    for (index j = 1; j < h && total < limit; ++j) {
+      const double jd = static_cast<double>(j), c1 = geo.cum1[static_cast<std::size_t>(j)],
+                   c2 = geo.cum2[static_cast<std::size_t>(j)];
+      std::int32_t grew = 0;
+      for (std::size_t c = 0; c < ds; ++c) {
+        const bool no = jd > e0_[c] || c1 > e1_[c] || c2 > e2_[c];  // false for NaN: j possible
+        const std::int32_t f = (!no && bound_[c] == static_cast<std::int32_t>(j - 1)) ? 1 : 0;
+        bound_[c] += f;
+        grew += f;
       }
+      if (grew == 0) break;
+      total += grew;
     }
-    index total = 0;
-    for (std::size_t c = 0; c < static_cast<std::size_t>(d); ++c) total += bound_[c];
     return total;
   }
 
@@ -761,10 +793,10 @@ class dct_window_counter {
   double scale_;
   double max_abs_ = 0;
   matrix_d padded_;             // rows_×D, rows past the episode repeat its last action
-  matrix_d p0_, p1_, p2_;       // (rows_ + 1)×D prefix sums of x², (Δx)², (Δ²x)²
-  matrix_d margin_;             // 3×D absolute margins of the three energies
+  matrix_d ps_, p0_, p1_, p2_;  // (rows_ + 1)×D prefix sums of x, x², (Δx)², (Δ²x)²
+  matrix_d margin_;             // 4×D absolute margins of the three energies and of Σx
   std::vector<length_info> lengths_;  // by window length, built on first use
-  std::vector<double> e1_, e2_;       // upper_bound's per-dimension scratch
+  std::vector<double> e0_, e1_, e2_;  // upper_bound's per-dimension scratch
   std::vector<std::int32_t> bound_;
   // count_batch's scratch: folded windows (row n, lane = start × D + dimension), a block of coefficient rows, the
   // per-lane residual energies, decided non-zero symbols, doubt flags and tail bounds; positions of active starts.
@@ -801,7 +833,7 @@ template <class F>
     index bound = 0;
     const auto below = [&](index h) {
       if (h == 0) return true;
-      const index b = counter.upper_bound(t, h);
+      const index b = counter.upper_bound(t, h, static_cast<index>(std::ceil(target)));
       if (static_cast<double>(b) >= target) return false;
       bound = b;
       return true;

@@ -30,6 +30,22 @@ def symbols_of(x):
     return np.around(10.0 * scipy.fft.dct(x, type=2, axis=1, norm="ortho")).astype(np.int32).reshape(len(x), -1)
 
 
+def fast_like_chunks(rng, n, length):
+    """FAST-like flattened chunks of 7 dims per frequency row: large low frequencies, mostly small high ones
+    (bench/bench_bpe.cpp's generator): round(N(0, 1) * 40 / (1 + i // 7)), clipped to [-120, 120]."""
+    scale = 40.0 / (1.0 + np.arange(length) // 7)
+    return np.clip(np.rint(rng.normal(size=(n, length)) * scale), -120, 120).astype(np.int32)
+
+
+def read_codes(path):
+    """Per chunk its token count, then the ids (as written by the driver and hf.js encode-ids)."""
+    flat, out, p = np.fromfile(path, dtype=np.int32), [], 0
+    while p < len(flat):
+        out.append(flat[p + 1 : p + 1 + flat[p]].tolist())
+        p += 1 + flat[p]
+    return out
+
+
 def write_sequences(path, seqs):
     with open(path, "wb") as f:
         np.array([len(seqs)], dtype=np.int32).tofile(f)
@@ -89,6 +105,9 @@ def main():
     ap.add_argument("--dct-chunks", type=int, default=8192)
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--big", type=int, default=0, help="also train acttok alone on this many sequences (e.g. 1000000)")
+    ap.add_argument("--chunks", type=int, default=10000, help="test chunks per length for the chunk encode")
+    ap.add_argument("--chunk-lengths", default="70,350", help="chunk lengths (symbols) for the chunk encode")
+    ap.add_argument("--parts", default="dct,train,encode,chunks", help="which comparisons to run")
     ap.add_argument("--json", help="write the measurements here")
     args = ap.parse_args()
     os.makedirs(args.work, exist_ok=True)
@@ -98,6 +117,29 @@ def main():
     x = trajectories(rng, max(args.sequences, args.dct_chunks), h, d)
     results = {}
 
+    parts = set(args.parts.split(","))
+    rows = []
+    if "dct" in parts:
+        run_dct(args, x, h, d, w, results, rows)
+    seqs = symbols_of(x[: args.sequences])
+    lo = int(seqs.min())
+    write_sequences(w("seqs.i32"), seqs)
+    write_words(w("words.txt"), seqs, lo)
+    env = dict(os.environ, NODE_PATH=args.node_path)
+    hf_js = os.path.join(os.path.dirname(os.path.abspath(__file__)), "hf.js")
+    one = dict(env, TOKENIZERS_PARALLELISM="false", RAYON_NUM_THREADS="1")
+    same_merges = True
+    if "train" in parts or "encode" in parts:
+        same_merges = run_train_encode(args, seqs, lo, w, env, one, hf_js, parts, results, rows)
+    same_chunks = True
+    if "chunks" in parts:
+        same_chunks = run_chunks(args, w, one, hf_js, results, rows)
+    report(args, results, rows)
+    if not (same_merges and same_chunks):
+        sys.exit("outputs disagree (see above)")
+
+
+def run_dct(args, x, h, d, w, results, rows):
     # ---- DCT: acttok dct2.forward_batch vs scipy.fft.dct(x, axis=1, norm="ortho"), same [N, 50, 14] doubles ----
     n = args.dct_chunks
     xd = np.ascontiguousarray(x[:n])
@@ -116,22 +158,23 @@ def main():
                       "ratio": scipy_s / out["median_s"], "max_abs_diff": err, "simd_level": out["simd"]}
     if err > 1e-12:
         sys.exit(f"DCT outputs disagree: max |acttok - scipy| = {err}")
+    r = results
+    rows.append(("DCT 50x14 double, batched", f"{r['dct']['acttok_chunks_per_s']:,.0f} chunks/s",
+                 f"{r['dct']['scipy_chunks_per_s']:,.0f} chunks/s (scipy)", r["dct"]["ratio"], ">= 3x",
+                 r["dct"]["ratio"] >= 3 and r["dct"]["acttok_chunks_per_s"] >= 1e6,
+                 f"max diff {r['dct']['max_abs_diff']:.1e}"))
 
+
+def run_train_encode(args, seqs, lo, w, env, one, hf_js, parts, results, rows):
     # ---- BPE: the same sequences for both engines ----
-    seqs = symbols_of(x[: args.sequences])
-    lo = int(seqs.min())
-    write_sequences(w("seqs.i32"), seqs)
-    write_words(w("words.txt"), seqs, lo)
-    env = dict(os.environ, NODE_PATH=args.node_path)
-    hf_js = os.path.join(os.path.dirname(os.path.abspath(__file__)), "hf.js")
-
-    # Training, both engines on all cores (their defaults), then peak RSS of each process. The engine's trainer has
-    # vocab_size 30000 over the symbols it saw; acttok's alphabet is every symbol of [lo, hi], so it gets the same
-    # number of merges with vocab_size 30000 + (unused symbols of [lo, hi]).
+    # Training, both engines on 2 threads (acttok's threads argument, the engine's RAYON_NUM_THREADS), then peak RSS
+    # of each process. The engine's trainer has vocab_size 30000 over the symbols it saw; acttok's alphabet is every
+    # symbol of [lo, hi], so it gets the same number of merges with vocab_size 30000 + (unused symbols of [lo, hi]).
     used = len(np.unique(seqs))
     vocab = 30000 + (int(seqs.max()) - lo + 1 - used)
-    a_train, a_rss, _ = timed_run([args.driver, "bpe-train", w("seqs.i32"), str(vocab), "0", w("acttok_bpe.json")])
-    h_train, h_rss, _ = timed_run(["node", hf_js, "train", w("words.txt"), w("hf_tokenizer.json")], env)
+    two = dict(env, RAYON_NUM_THREADS="2")
+    a_train, a_rss, _ = timed_run([args.driver, "bpe-train", w("seqs.i32"), str(vocab), "2", w("acttok_bpe.json")])
+    h_train, h_rss, _ = timed_run(["node", hf_js, "train", w("words.txt"), w("hf_tokenizer.json")], two)
     _, node_rss, _ = timed_run(["node", "-e", "require('tokenizers'); console.log('{}')"], env)
     ma, mh = acttok_merges(w("acttok_bpe.json")), hf_merges(w("hf_tokenizer.json"))
     same_merges = ma == mh
@@ -143,18 +186,33 @@ def main():
                             "acttok_rss_mib": a_rss, "hf_rss_mib": h_rss, "node_baseline_rss_mib": node_rss,
                             "rss_ratio": a_rss / h_rss, "acttok_merges": len(ma), "hf_merges": len(mh),
                             "identical_merges": same_merges, "first_difference": first_diff}
+    r = results["bpe_train"]
+    rows.append((f"BPE train {args.sequences:,} x {seqs.shape[1]}", f"{r['acttok_cpu_s']:.2f} s CPU",
+                 f"{r['hf_cpu_s']:.2f} s CPU (HF)", r["ratio"], ">= 10x", r["ratio"] >= 10,
+                 f"merges identical: {same_merges} ({len(ma)} vs {len(mh)}, first difference at {first_diff})"))
+    rows.append(("BPE train wall, 2 threads", f"{r['acttok_s']:.2f} s", f"{r['hf_s']:.2f} s (HF)", r["wall_ratio"],
+                 ">= 10x", r["wall_ratio"] >= 10, ""))
+    rows.append(("BPE train peak RSS", f"{a_rss:,.0f} MiB", f"{h_rss:,.0f} MiB (HF; node alone {node_rss:.0f})",
+                 r["rss_ratio"], "<= 0.25x", r["rss_ratio"] <= 0.25, ""))
 
-    # Encoding on one thread each, with the models just trained (identical merges), identical segmentation.
-    one = dict(env, TOKENIZERS_PARALLELISM="false", RAYON_NUM_THREADS="1")
-    a_enc, _, _ = timed_run([args.driver, "bpe-encode", w("acttok_bpe.json"), w("seqs.i32"), str(args.reps),
-                             w("acttok_pieces.i32")])
-    h_enc, _, _ = timed_run(["node", hf_js, "encode", w("hf_tokenizer.json"), w("words.txt"), str(args.reps),
-                             w("hf_pieces.i32")], one)
-    pa, ph = np.fromfile(w("acttok_pieces.i32"), dtype=np.int32), np.fromfile(w("hf_pieces.i32"), dtype=np.int32)
-    results["bpe_encode"] = {"symbols": int(seqs.size), "acttok_symbols_per_s": seqs.size / a_enc["median_s"],
-                             "hf_symbols_per_s": seqs.size / h_enc["median_s"],
-                             "ratio": h_enc["median_s"] / a_enc["median_s"],
-                             "identical_output": bool(pa.shape == ph.shape and (pa == ph).all())}
+    if "encode" in parts:
+        # Encoding on one thread each, with the models just trained (identical merges), identical segmentation.
+        # 700-symbol words are 2,100 UTF-8 bytes: whether the engine's word cache takes them is measured in the
+        # chunk comparison below; here every repetition encodes the same 20,000 words.
+        a_enc, _, _ = timed_run([args.driver, "bpe-encode", w("acttok_bpe.json"), w("seqs.i32"), str(args.reps),
+                                 w("acttok_pieces.i32")])
+        h_enc, _, _ = timed_run(["node", hf_js, "encode", w("hf_tokenizer.json"), w("words.txt"), str(args.reps),
+                                 w("hf_pieces.i32")], one)
+        pa, ph = np.fromfile(w("acttok_pieces.i32"), dtype=np.int32), np.fromfile(w("hf_pieces.i32"), dtype=np.int32)
+        same = bool(pa.shape == ph.shape and (pa == ph).all())
+        results["bpe_encode"] = {"symbols": int(seqs.size), "acttok_symbols_per_s": seqs.size / a_enc["median_s"],
+                                 "hf_symbols_per_s": seqs.size / h_enc["median_s"],
+                                 "ratio": h_enc["median_s"] / a_enc["median_s"], "identical_output": same}
+        r = results["bpe_encode"]
+        rows.append(("BPE encode 700, 1 thread", f"{r['acttok_symbols_per_s']:,.0f} sym/s",
+                     f"{r['hf_symbols_per_s']:,.0f} sym/s (HF)", r["ratio"], ">= 10x", r["ratio"] >= 10,
+                     f"identical output: {same}"))
+        same_merges = same_merges and same
 
     if args.big > 0:
         # acttok alone on many sequences (the engine would take hours): peak memory and time. Written in parts.
@@ -163,44 +221,68 @@ def main():
             np.array([args.big], dtype=np.int32).tofile(f)
             brng = np.random.default_rng(7)
             for start in range(0, args.big, 20000):
-                part = symbols_of(trajectories(brng, min(20000, args.big - start), h, d))
+                part = symbols_of(trajectories(brng, min(20000, args.big - start), 50, 14))
                 np.concatenate([np.full((len(part), 1), part.shape[1], dtype=np.int32), part], axis=1).tofile(f)
         b_train, b_rss, b_wall = timed_run([args.driver, "bpe-train", path, "30000", "0", w("big_bpe.json")])
         os.remove(path)
         results["bpe_train_big"] = {"sequences": args.big, "acttok_s": b_train["train_s"], "wall_s": b_wall,
                                     "acttok_rss_mib": b_rss, "merges": b_train["merges"]}
+    return same_merges
 
-    # ---- report ----
-    r = results
-    rows = [
-        ("DCT 50x14 double, batched", f"{r['dct']['acttok_chunks_per_s']:,.0f} chunks/s",
-         f"{r['dct']['scipy_chunks_per_s']:,.0f} chunks/s (scipy)", r["dct"]["ratio"], ">= 3x",
-         r["dct"]["ratio"] >= 3 and r["dct"]["acttok_chunks_per_s"] >= 1e6,
-         f"max diff {r['dct']['max_abs_diff']:.1e}"),
-        (f"BPE train {args.sequences:,} x {seqs.shape[1]}", f"{r['bpe_train']['acttok_cpu_s']:.2f} s CPU",
-         f"{r['bpe_train']['hf_cpu_s']:.2f} s CPU (HF)", r["bpe_train"]["ratio"], ">= 10x",
-         r["bpe_train"]["ratio"] >= 10,
-         f"wall {r['bpe_train']['acttok_s']:.2f} vs {r['bpe_train']['hf_s']:.2f} s; merges identical: {same_merges} "
-         f"({len(ma)} vs {len(mh)}, first difference at {first_diff})"),
-        ("BPE train peak RSS", f"{a_rss:,.0f} MiB", f"{h_rss:,.0f} MiB (HF; node alone {node_rss:.0f})",
-         r["bpe_train"]["rss_ratio"], "<= 0.25x", r["bpe_train"]["rss_ratio"] <= 0.25, ""),
-        ("BPE encode, 1 thread", f"{r['bpe_encode']['acttok_symbols_per_s']:,.0f} sym/s",
-         f"{r['bpe_encode']['hf_symbols_per_s']:,.0f} sym/s (HF)", r["bpe_encode"]["ratio"], ">= 10x",
-         r["bpe_encode"]["ratio"] >= 10, f"identical output: {r['bpe_encode']['identical_output']}"),
-    ]
+
+def run_chunks(args, w, one, hf_js, results, rows):
+    # ---- BPE encode of FAST-like chunks: native bpe (a chunk is one word) and hf_bpe (chr, UTF-8, byte level,
+    # GPT-2 pieces) against the engine on the same chunks, each codec's model exported to the engine. The engine
+    # keeps a word cache (10,000 words by default); it is measured three ways (see hf.js encode-ids) and the ratio
+    # uses "fresh": default settings, each repetition on a new tokenizer, so the cache only serves words repeated
+    # inside the batch, as in a real stream, and never the previous repetition's.
+    same_all = True
+    rng = np.random.default_rng(20260101)
+    for length in [int(v) for v in args.chunk_lengths.split(",")]:
+        train, test = fast_like_chunks(rng, 4000, length), fast_like_chunks(rng, args.chunks, length)
+        write_sequences(w(f"chunks{length}_train.i32"), train)
+        write_sequences(w(f"chunks{length}_test.i32"), test)
+        out_dir = w(f"chunks{length}")
+        os.makedirs(out_dir, exist_ok=True)
+        a, _, _ = timed_run([args.driver, "chunks-encode", w(f"chunks{length}_train.i32"),
+                             w(f"chunks{length}_test.i32"), "-120", "120", str(args.reps), out_dir])
+        entry = {"length": length, "chunks": args.chunks}
+        for codec in ("native", "hf"):
+            e, _, _ = timed_run(["node", hf_js, "encode-ids", os.path.join(out_dir, f"{codec}_tokenizer.json"),
+                                 os.path.join(out_dir, f"{codec}_lines.json"), str(args.reps),
+                                 os.path.join(out_dir, f"{codec}_engine_ids.i32")], one)
+            mine = read_codes(os.path.join(out_dir, f"{codec}_ids.i32"))
+            theirs = read_codes(os.path.join(out_dir, f"{codec}_engine_ids.i32"))
+            same = mine == theirs and e["ways_agree"]
+            same_all = same_all and same
+            acttok_s = a[codec]["median_s"]
+            entry[codec] = {"acttok_chunks_per_s": args.chunks / acttok_s, "acttok_median_s": acttok_s,
+                            "engine": {k: e[k] for k in ("fresh", "warm", "off")},
+                            "ratio_fresh": e["fresh"]["median_s"] / acttok_s,
+                            "ratio_warm": e["warm"]["median_s"] / acttok_s,
+                            "ratio_cache_off": e["off"]["median_s"] / acttok_s, "identical_output": same,
+                            "tokens": sum(len(c) for c in mine)}
+            q = entry[codec]
+            rows.append((f"BPE encode {length}, {codec}", f"{q['acttok_chunks_per_s']:,.0f} chunks/s",
+                         f"{args.chunks / e['fresh']['median_s']:,.0f} chunks/s (HF)", q["ratio_fresh"], ">= 10x",
+                         q["ratio_fresh"] >= 10,
+                         f"cache warm {q['ratio_warm']:.1f}x, off {q['ratio_cache_off']:.1f}x; identical: {same}"))
+        results[f"bpe_chunks_{length}"] = entry
+    return same_all
+
+
+def report(args, results, rows):
     print(f"{'measure':28} {'acttok':>22} {'peer':>36} {'ratio':>8} {'target':>9}  met   notes")
     for name, a, p, ratio, target, met, note in rows:
         print(f"{name:28} {a:>22} {p:>36} {ratio:8.2f} {target:>9}  {'yes' if met else 'NO ':4}  {note}")
-    if "bpe_train_big" in r:
-        b = r["bpe_train_big"]
+    if "bpe_train_big" in results:
+        b = results["bpe_train_big"]
         print(f"BPE train {b['sequences']:,} x 700: {b['acttok_s']:.1f} s, peak RSS {b['acttok_rss_mib']:,.0f} MiB "
               f"(target <= 24 GiB: {'yes' if b['acttok_rss_mib'] <= 24 * 1024 else 'NO'})")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=1)
     print("ratios: peer time / acttok time (RSS: acttok / peer); times are CPU seconds of each process")
-    if not (same_merges and r["bpe_encode"]["identical_output"]):
-        sys.exit("outputs disagree (see above)")
 
 
 if __name__ == "__main__":

@@ -8,6 +8,14 @@
 // default BpeTrainer (vocab_size 30000, min_frequency 0) with a whitespace-split pre-tokenizer, so each line is one
 // word. Encoding uses encodeBatch; run it with TOKENIZERS_PARALLELISM=false and RAYON_NUM_THREADS=1 for one thread.
 // pieces.i32: per sequence its token count, then each token's length in symbols (characters).
+//
+//   node hf.js encode-ids <tokenizer.json> <lines.json> <reps> <ids.i32>
+//       encodeBatch of the JSON array of strings, three ways, each `reps` times: "fresh" (a new tokenizer per
+//       repetition, so the engine's word cache starts empty every time and only hits words repeated within the
+//       batch), "warm" (one tokenizer: from the second repetition on, the cache holds the words it saw, up to its
+//       capacity), "off" (the same model built with cacheCapacity 0: every word is merged). Prints per way
+//       {"first_s", "best_s", "median_s"} (CPU s) and whether the three outputs agree; ids.i32: per string its
+//       token count, then the ids.
 'use strict';
 const fs = require('fs');
 const tk = require('tokenizers');
@@ -50,8 +58,45 @@ async function main() {
     fs.writeFileSync(out, Buffer.from(new Int32Array(pieces).buffer));
     times.sort((a, b) => a - b);
     console.log(JSON.stringify({ best_s: times[0], median_s: times[Math.floor(times.length / 2)] }));
+  } else if (cmd === 'encode-ids') {
+    const [model, linesPath, reps, out] = args;
+    const lines = JSON.parse(fs.readFileSync(linesPath, 'utf8'));
+    const saved = JSON.parse(fs.readFileSync(model, 'utf8')).model;
+    const merges = saved.merges.map((m) => (typeof m === 'string' ? m.split(' ') : m));
+    const uncached = () => {
+      const t = tk.Tokenizer.fromFile(model);
+      t.setModel(tk.BPE.init(saved.vocab, merges, { cacheCapacity: 0 }));
+      return t;
+    };
+    const run = async (make, fresh) => {
+      const times = [];
+      let t = make(), encodings = null;
+      for (let r = 0; r < Number(reps); ++r) {
+        if (fresh && r > 0) t = make();  // outside the timed region
+        const c0 = cpu();
+        encodings = await t.encodeBatch(lines, { addSpecialTokens: false });
+        times.push(cpu() - c0);
+      }
+      const first_s = times[0];
+      times.sort((a, b) => a - b);
+      return { first_s, best_s: times[0], median_s: times[Math.floor(times.length / 2)],
+               ids: encodings.map((e) => e.getIds()) };
+    };
+    const result = {
+      fresh: await run(() => tk.Tokenizer.fromFile(model), true),
+      warm: await run(() => tk.Tokenizer.fromFile(model), false),
+      off: await run(uncached, false),
+    };
+    const same = (a, b) => a.length === b.length && a.every((x, i) => x.length === b[i].length &&
+                                                                x.every((v, k) => v === b[i][k]));
+    const agree = same(result.fresh.ids, result.off.ids) && same(result.warm.ids, result.off.ids);
+    const flat = [];
+    for (const ids of result.off.ids) flat.push(ids.length, ...ids);
+    fs.writeFileSync(out, Buffer.from(new Int32Array(flat).buffer));
+    for (const k of Object.keys(result)) delete result[k].ids;
+    console.log(JSON.stringify({ ...result, ways_agree: agree }));
   } else {
-    console.error('usage: node hf.js train|encode ...');
+    console.error('usage: node hf.js train|encode|encode-ids ...');
     process.exit(2);
   }
 }

@@ -12,7 +12,16 @@
 //       encodes every sequence on one thread; writes, per sequence, its token count then each token's length in
 //       symbols (the segmentation, comparable across engines whose ids differ); prints {"best_s", "median_s"}
 //       (CPU seconds)
+//   acttok_peer chunks-encode <train.i32> <test.i32> <lo> <hi> <reps> <out_dir>
+//       FAST-like chunks: fits the native bpe codec (vocab 1024, min_frequency 2) and hf_bpe (FAST's fit) on the
+//       training chunks over the alphabet [lo, hi]; writes for the engine native_tokenizer.json (the native merges
+//       over one CJK character per base id, whitespace split: a chunk is one word) and hf_tokenizer.json, the test
+//       chunks as the engine's input strings (native_lines.json, hf_lines.json), and each codec's ids
+//       (native_ids.i32, hf_ids.i32: per chunk its token count, then the ids); times encode of every test chunk on
+//       one thread, prints {"native": {"best_s", "median_s"}, "hf": {...}, "symbols"} (CPU seconds)
 #include "acttok/codec/bpe.hpp"
+#include "acttok/codec/hf/files.hpp"
+#include "acttok/codec/hf_bpe.hpp"
 #include "acttok/transform/dct.hpp"
 
 #include <algorithm>
@@ -22,8 +31,10 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <span>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -152,6 +163,104 @@ int run_bpe_encode(char** argv) {
   return 0;
 }
 
+// Base id b of the native codec as the engine's character: U+4E00 + b (CJK, never whitespace), as compare.py.
+std::string native_chars(std::span<const acttok::token_id> base) {
+  std::string s;
+  for (const auto b : base) acttok::hf::append_utf8(static_cast<char32_t>(0x4E00 + b), s);
+  return s;
+}
+
+// The native codec as an engine tokenizer.json: same ids (base ids, then merge results), same merges in rank order.
+acttok::json native_tokenizer_json(const acttok::bpe& codec) {
+  const auto& model = codec.model();
+  acttok::json vocab = acttok::json::object();
+  for (acttok::token_id t = 0; t < model.vocab_size(); ++t) vocab[native_chars(model.expansion(t))] = t;
+  acttok::json merges = acttok::json::array();
+  for (const auto& m : model.merges())
+    merges.push_back({native_chars(model.expansion(m.left)), native_chars(model.expansion(m.right))});
+  return {{"version", "1.0"},
+          {"truncation", nullptr},
+          {"padding", nullptr},
+          {"added_tokens", acttok::json::array()},
+          {"normalizer", nullptr},
+          {"pre_tokenizer", {{"type", "WhitespaceSplit"}}},
+          {"post_processor", nullptr},
+          {"decoder", nullptr},
+          {"model",
+           {{"type", "BPE"},
+            {"dropout", nullptr},
+            {"unk_token", nullptr},
+            {"continuing_subword_prefix", nullptr},
+            {"end_of_word_suffix", nullptr},
+            {"fuse_unk", false},
+            {"byte_fallback", false},
+            {"ignore_merges", false},
+            {"vocab", vocab},
+            {"merges", merges}}}};
+}
+
+template <class Codec>
+std::pair<double, double> time_encode(const Codec& codec, const std::vector<std::vector<acttok::symbol>>& chunks,
+                                      int reps, std::vector<std::vector<acttok::token_id>>& codes) {
+  std::vector<double> times;
+  codes.assign(chunks.size(), {});
+  for (int r = 0; r < reps; ++r) {
+    const double c0 = cpu_seconds();
+    for (std::size_t i = 0; i < chunks.size(); ++i) codes[i] = codec.encode(chunks[i]);
+    times.push_back(cpu_seconds() - c0);
+  }
+  return {*std::min_element(times.begin(), times.end()), median(times)};
+}
+
+void write_codes(const std::string& path, const std::vector<std::vector<acttok::token_id>>& codes) {
+  std::vector<std::int32_t> flat;
+  for (const auto& c : codes) {
+    flat.push_back(static_cast<std::int32_t>(c.size()));
+    flat.insert(flat.end(), c.begin(), c.end());
+  }
+  write_all(path, flat.data(), flat.size());
+}
+
+int run_chunks_encode(char** argv) {
+  const auto train = read_sequences(argv[2]);
+  const auto test = read_sequences(argv[3]);
+  const acttok::symbol_range range{static_cast<acttok::symbol>(std::stol(argv[4])),
+                                   static_cast<acttok::symbol>(std::stol(argv[5]))};
+  const int reps = std::stoi(argv[6]);
+  const std::string dir = argv[7];
+  acttok::codec_fit_context ctx;
+  ctx.alphabet = range;
+  acttok::bpe native(acttok::bpe::options{1024, 2});
+  native.fit(train, ctx);
+  acttok::hf_bpe hf;
+  hf.fit(train, ctx);
+  std::ofstream(dir + "/native_tokenizer.json") << native_tokenizer_json(native).dump() << "\n";
+  acttok::hf::write_tokenizer_json(hf, dir + "/hf_tokenizer.json");
+  acttok::json native_lines = acttok::json::array(), hf_lines = acttok::json::array();
+  std::vector<acttok::token_id> base;
+  for (const auto& c : test) {
+    base.clear();
+    for (const auto x : c) base.push_back(x - range.lo);
+    native_lines.push_back(native_chars(base));
+    std::string s;  // FAST's chr(x - min_token), clamped at 0
+    for (const auto x : c) acttok::hf::append_utf8(static_cast<char32_t>(std::max(0, x - hf.min_token())), s);
+    hf_lines.push_back(s);
+  }
+  std::ofstream(dir + "/native_lines.json") << native_lines.dump() << "\n";
+  std::ofstream(dir + "/hf_lines.json") << hf_lines.dump() << "\n";
+  std::vector<std::vector<acttok::token_id>> native_codes, hf_codes;
+  const auto [nb, nm] = time_encode(native, test, reps, native_codes);
+  const auto [hb, hm] = time_encode(hf, test, reps, hf_codes);
+  write_codes(dir + "/native_ids.i32", native_codes);
+  write_codes(dir + "/hf_ids.i32", hf_codes);
+  std::size_t symbols = 0;
+  for (const auto& c : test) symbols += c.size();
+  std::printf("{\"native\": {\"best_s\": %.9f, \"median_s\": %.9f, \"monotone\": %s}, \"hf\": {\"best_s\": %.9f, "
+              "\"median_s\": %.9f}, \"symbols\": %zu}\n",
+              nb, nm, native.model().rank_monotone() ? "true" : "false", hb, hm, symbols);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -160,6 +269,7 @@ int main(int argc, char** argv) {
     if (cmd == "dct" && argc == 9) return run_dct(argv);
     if (cmd == "bpe-train" && argc == 6) return run_bpe_train(argv);
     if (cmd == "bpe-encode" && argc == 6) return run_bpe_encode(argv);
+    if (cmd == "chunks-encode" && argc == 8) return run_chunks_encode(argv);
     std::fprintf(stderr, "usage: see the comment at the top of bench/peer/peer.cpp\n");
     return 2;
   } catch (const std::exception& e) {

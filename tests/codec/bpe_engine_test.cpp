@@ -330,3 +330,61 @@ TEST_CASE("bpe engine: encode of long sequences matches the slow reference") {
     CHECK(out == slow_encode(model.merges(), s));
   }
 }
+
+TEST_CASE("bpe engine: the rank-level path equals the heap path and the slow reference") {
+  // Random merge lists re-create tokens (merge results that already exist), which can make a model non-monotone;
+  // trained models on runs exercise left == right levels (a a a ...). Both paths must agree with the reference.
+  std::mt19937 rng(2468);
+  int monotone = 0, not_monotone = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const std::int32_t alphabet = 1 + trial % 6;
+    std::vector<bpe_merge> merges;
+    if (trial % 2 == 0) {
+      merges = random_merges(rng, alphabet, 1 + trial % 40);
+    } else {
+      bpe_train_options o{alphabet + 40};
+      o.min_frequency = 0;
+      merges = acttok::detail::train_bpe(random_words(rng, alphabet), alphabet, o).merges();
+    }
+    const bpe_model model(alphabet, merges);
+    (model.rank_monotone() ? monotone : not_monotone) += 1;
+    for (const auto& w : random_words(rng, alphabet)) {
+      std::vector<token_id> automatic, heap;
+      model.encode(w.symbols, automatic);
+      model.encode(w.symbols, heap, bpe_model::encode_path::by_heap);
+      CAPTURE(trial);
+      REQUIRE(automatic == heap);
+      REQUIRE(automatic == slow_encode(merges, w.symbols));
+    }
+  }
+  CHECK(monotone > 100);
+  CHECK(not_monotone > 10);
+  // A re-created token used by an earlier-ranked merge: (a b) c = a (b c) = abc, and (abc, d) ranks before (a, bc).
+  const bpe_model recreated(4, {{0, 1, 4}, {4, 2, 5}, {5, 3, 6}, {1, 2, 7}, {0, 7, 5}});
+  CHECK_FALSE(recreated.rank_monotone());
+  std::vector<token_id> out;
+  recreated.encode(std::vector<token_id>{1, 2, 0, 1, 2, 3}, out);  // b c a b c d: (a b) first, then (ab c), (abc d)
+  CHECK(out == slow_encode(recreated.merges(), {1, 2, 0, 1, 2, 3}));
+  CHECK(bpe_model(2, {{0, 1, 2}, {2, 2, 3}}).rank_monotone());
+}
+
+TEST_CASE("bpe engine: one thread's scratch serves models of different sizes in turn") {
+  // The per-thread level bitmaps are shared by every model a thread uses; they must be clean between calls.
+  std::mt19937 rng(1357);
+  std::vector<bpe_model> models;
+  std::vector<std::vector<bpe_merge>> lists;
+  for (int k = 0; k < 6; ++k) {
+    bpe_train_options o{3 + 20 * (k + 1)};
+    o.min_frequency = 0;
+    lists.push_back(acttok::detail::train_bpe(random_words(rng, 3), 3, o).merges());
+    models.emplace_back(3, lists.back());
+  }
+  for (int round = 0; round < 50; ++round) {
+    const auto k = static_cast<std::size_t>(rng() % models.size());
+    for (const auto& w : random_words(rng, 3)) {
+      std::vector<token_id> out;
+      models[k].encode(w.symbols, out);
+      REQUIRE(out == slow_encode(lists[k], w.symbols));
+    }
+  }
+}

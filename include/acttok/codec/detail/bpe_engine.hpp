@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -302,6 +303,8 @@ class bpe_model {
       // duplicate pairs: the later entry wins, as HF's HashMap built from the enumerated merge list
       ranks_.assign(bpe_pair_key(m.left, m.right), static_cast<std::uint32_t>(i));
     }
+    monotone_ = ranks_are_monotone();
+    build_packed_ranks();
   }
 
   [[nodiscard]] std::int32_t alphabet_size() const noexcept { return alphabet_size_; }
@@ -314,6 +317,8 @@ class bpe_model {
     return ranks_.find(bpe_pair_key(left, right));
   }
 
+  enum class encode_path { automatic, by_heap };
+
   /// Encodes base ids by applying merges in rank order, exactly as HF tokenizers `Word::merge_all`
   /// (models/bpe/word.rs): HF pops (rank, position) from a min-heap, lowest rank first, leftmost position on ties,
   /// and skips an entry when its symbol was absorbed, has no right neighbour, or the pair there no longer maps to
@@ -321,9 +326,13 @@ class bpe_model {
   /// that starts there now, updated in place when that pair changes. It pops the same sequence: HF pushes an entry
   /// on every change of a position's pair, and an older entry of that position can never be live again, because
   /// each change lengthens the pair's span and a result id has a single expansion (so a single span length).
-  /// Without stale entries a pop is a merge. Linked arrays, O(n log n) for n base ids. Appends the tokens to `out`.
+  /// Without stale entries a pop is a merge. Linked arrays, O(n log n) for n base ids. When the model is
+  /// rank_monotone() (every trained model whose merge results are new tokens), the same pops are made level by
+  /// level without a heap (encode_by_level), O(n) plus a bitmap scan. Appends the tokens to `out`.
+  /// @param path  automatic: by level when rank_monotone(), else by heap; tests force by_heap to compare the two
   /// @throws invalid_input  if an id is outside [0, alphabet_size) (callers check first; this stays on anyway)
-  void encode(std::span<const token_id> base, std::vector<token_id>& out) const {
+  void encode(std::span<const token_id> base, std::vector<token_id>& out,
+              encode_path path = encode_path::automatic) const {
     const std::size_t n = base.size();
     for (std::size_t i = 0; i < n; ++i)
       if (base[i] < 0 || base[i] >= alphabet_size_) [[unlikely]]
@@ -333,6 +342,159 @@ class bpe_model {
       out.insert(out.end(), base.begin(), base.end());
       return;
     }
+    if (monotone_ && path == encode_path::automatic)
+      encode_by_level(base, out);
+    else
+      encode_by_heap(base, out);
+  }
+
+  /// True when every merge's result only takes part in merges of higher rank (always so for a trained model
+  /// whose results are all new tokens). Then the ranks that `encode` applies never decrease, and it merges one
+  /// rank level at a time without a heap; otherwise it uses the position-indexed heap.
+  [[nodiscard]] bool rank_monotone() const noexcept { return monotone_; }
+
+  /// Base ids of token t (t itself for a base id).
+  /// @throws invalid_input  if t is outside [0, vocab_size())
+  [[nodiscard]] std::span<const token_id> expansion(token_id t) const {
+    if (t < 0 || t >= vocab_.size()) [[unlikely]]
+      raise<invalid_input>("bpe_model::expansion: token ", t, " is outside the vocabulary [0, ", vocab_.size(), ")");
+    return vocab_.expansion(t);
+  }
+
+  friend bool operator==(const bpe_model& a, const bpe_model& b) noexcept {
+    return a.alphabet_size_ == b.alphabet_size_ && a.merges_ == b.merges_;
+  }
+
+ private:
+  /// The rank-level algorithm (requires rank_monotone(), validated ids, n >= 2). Pops of HF's heap then come rank
+  /// by rank, and within a rank left to right: the pairs a merge of rank r creates contain its result, so their
+  /// ranks exceed r, and no pair of rank r appears once level r starts. The occurrences of a level are therefore
+  /// known when it starts; for left != right they never touch each other (an occurrence at the right neighbour
+  /// would need right == left), so their order does not matter, and for left == right (runs like a a a) they are
+  /// merged left to right. Levels are found through a two-level bitmap
+  /// over ranks; each level lists its candidate positions (stale ones, whose pair has changed since, are skipped:
+  /// a position's pair only grows, so it never becomes the same pair again). O(n) merges plus the bitmap scan.
+  void encode_by_level(std::span<const token_id> base, std::vector<token_id>& out) const {
+    if (!packed_ranks_.empty())
+      encode_by_level(base, out, [this](token_id l, token_id r) noexcept { return packed_rank(l, r); });
+    else
+      encode_by_level(base, out, [this](token_id l, token_id r) noexcept { return rank(l, r); });
+  }
+
+  template <class RankOf>
+  void encode_by_level(std::span<const token_id> base, std::vector<token_id>& out, RankOf rank_of) const {
+    const std::size_t n = base.size();
+    constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+    // `sink` marks a position whose pair has no merge (and, plus one, an absorbed position).
+    const auto sink = static_cast<std::uint32_t>(merges_.size());
+    thread_local level_scratch scratch;
+    level_scratch& sc = scratch;
+    sc.prepare(merges_.size(), n);
+    // Every position with a right neighbour is in exactly one level's list, the one of its current pair: lists are
+    // circular and doubly linked through `links`, positions at [0, n) and level r's sentinel at n + r, so moving a
+    // position between levels has no branches and a level never holds stale entries. Raw pointers: nothing below
+    // reallocates.
+    token_id* const sym = sc.sym.data();
+    std::uint32_t* const next = sc.next.data();
+    std::uint32_t* const prev = sc.prev.data();
+    std::uint32_t* const level = sc.level.data();  // the level a position is listed in; sink + 1 once absorbed
+    level_link* const links = sc.links.data();
+    std::uint64_t* const bits = sc.bits.data();
+    const bpe_merge* const merges = merges_.data();
+    const auto sentinel = [n](std::uint32_t r) { return static_cast<std::uint32_t>(n) + r; };
+    const auto words = static_cast<std::uint32_t>((merges_.size() + 63) / 64);
+    const std::uint32_t spare_word = words;  // written by pairs without a merge, never read
+    std::copy(base.begin(), base.end(), sym);
+    sc.dirty = true;  // cleared on the way out; an exception in between leaves bits set for prepare to wipe
+    // A pair without a merge (rank npos) makes pos a list of its own: no level, no bit, and no store shared with
+    // other such positions (a common sink list would chain every insertion through memory).
+    const auto insert = [&](std::uint32_t pos, std::uint32_t rank) {
+      const bool merges_here = rank < sink;
+      const std::uint32_t w = merges_here ? rank >> 6 : spare_word;
+      const std::uint64_t bit = std::uint64_t{1} << (rank & 63);
+      const std::uint32_t s = merges_here ? sentinel(rank) : pos;
+      const std::uint64_t had = bits[w];
+      const std::uint32_t first = merges_here && (had & bit) != 0 ? links[s].next : s;  // first insertion: empty
+      bits[w] = had | bit;
+      links[pos] = {first, s};
+      links[first].prev = pos;
+      links[s].next = pos;
+      level[pos] = merges_here ? rank : sink;
+    };
+    const auto unlink = [&](std::uint32_t pos) {
+      const level_link x = links[pos];
+      links[x.prev].next = x.next;
+      links[x.next].prev = x.prev;
+    };
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+      next[i] = static_cast<std::uint32_t>(i + 1);
+      prev[i + 1] = static_cast<std::uint32_t>(i);
+      insert(static_cast<std::uint32_t>(i), rank_of(sym[i], sym[i + 1]));
+    }
+    next[n - 1] = none;
+    prev[0] = none;
+    links[n - 1] = {static_cast<std::uint32_t>(n - 1), static_cast<std::uint32_t>(n - 1)};  // no pair: unlink is a no-op
+    level[n - 1] = sink;
+    // All loads and both lookups first: sym (int32) may alias the uint32 arrays, so the compiler cannot move the
+    // loads above the list stores by itself, and the lookups are the longest latency here.
+    const auto merge_at = [&](std::uint32_t pos, const bpe_merge& m) {
+      const std::uint32_t right = next[pos], after = next[right], before = prev[pos];
+      const std::uint32_t rank_after = after != none ? rank_of(m.result, sym[after]) : bpe_pair_table::npos;
+      const std::uint32_t rank_before = before != none ? rank_of(sym[before], m.result) : bpe_pair_table::npos;
+      unlink(pos);
+      unlink(right);
+      level[right] = sink + 1;
+      sym[pos] = m.result;
+      sym[right] = -1;
+      next[pos] = after;
+      if (after != none) {
+        prev[after] = pos;
+        insert(pos, rank_after);
+      } else {
+        links[pos] = {pos, pos};
+        level[pos] = sink;
+      }
+      if (before != none) {
+        unlink(before);
+        insert(before, rank_before);
+      }
+    };
+    for (std::uint32_t w = 0; w < words;) {
+      const std::uint64_t word = bits[w];
+      if (word == 0) {
+        ++w;  // new levels are always above the current one, so the cursor only moves forward
+        continue;
+      }
+      const auto r = static_cast<std::uint32_t>(w * 64 + static_cast<std::uint32_t>(std::countr_zero(word)));
+      bits[w] = word & (word - 1);
+      const bpe_merge m = merges[r];
+      const std::uint32_t s = sentinel(r);
+      if (m.left != m.right) {
+        // merging one occurrence moves it, its left neighbour and its absorbed right neighbour out of other
+        // levels' lists (their pairs differ from (left, right)), so the next entry stays valid
+        for (std::uint32_t e = links[s].next; e != s;) {
+          const std::uint32_t following = links[e].next;
+          merge_at(e, m);
+          e = following;
+        }
+      } else {
+        // a run a a a lists overlapping occurrences: left to right, each only if still listed here
+        std::vector<std::uint32_t>& order = sc.order;
+        order.clear();
+        for (std::uint32_t e = links[s].next; e != s; e = links[e].next) order.push_back(e);
+        std::sort(order.begin(), order.end());
+        for (const std::uint32_t pos : order)
+          if (level[pos] == r) merge_at(pos, m);
+      }
+    }
+    bits[spare_word] = 0;
+    sc.dirty = false;
+    for (std::uint32_t i = 0; i != none; i = next[i]) out.push_back(sym[i]);
+  }
+
+  /// The position-indexed heap (any merge list; validated ids, n >= 2).
+  void encode_by_heap(std::span<const token_id> base, std::vector<token_id>& out) const {
+    const std::size_t n = base.size();
     constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
     // Per-thread scratch: encode runs once per chunk, and allocating the arrays each time costs more than the
     // merging itself on chunks of a few dozen symbols.
@@ -427,29 +589,121 @@ class bpe_model {
     for (std::uint32_t i = 0; i != none; i = next[i]) out.push_back(sym[i]);
   }
 
-  /// Base ids of token t (t itself for a base id).
-  /// @throws invalid_input  if t is outside [0, vocab_size())
-  [[nodiscard]] std::span<const token_id> expansion(token_id t) const {
-    if (t < 0 || t >= vocab_.size()) [[unlikely]]
-      raise<invalid_input>("bpe_model::expansion: token ", t, " is outside the vocabulary [0, ", vocab_.size(), ")");
-    return vocab_.expansion(t);
-  }
-
-  friend bool operator==(const bpe_model& a, const bpe_model& b) noexcept {
-    return a.alphabet_size_ == b.alphabet_size_ && a.merges_ == b.merges_;
-  }
-
- private:
   struct encode_scratch {
     std::vector<token_id> sym;
     std::vector<std::uint32_t> next, prev, slot;
     std::vector<std::uint64_t> heap;
   };
 
+  struct level_link {
+    std::uint32_t next, prev;
+  };
+  // Per-thread state of encode_by_level, shared by every model a thread encodes with: the bitmaps are all zero
+  // between calls (every level found is cleared), and a level's sentinel is only read while its bit is set.
+  struct level_scratch {
+    std::vector<token_id> sym;
+    std::vector<std::uint32_t> next, prev, level, order;
+    std::vector<level_link> links;
+    std::vector<std::uint64_t> bits;  // bit r: level r has been listed; one spare word past the last rank's
+    bool dirty = false;
+    void prepare(std::size_t levels, std::size_t n) {
+      if (dirty) {
+        std::fill(bits.begin(), bits.end(), 0);
+        dirty = false;
+      }
+      const std::size_t words = (levels + 63) / 64 + 1;
+      if (bits.size() < words) bits.resize(words, 0);
+      if (sym.size() < n) {
+        sym.resize(n);
+        next.resize(n);
+        prev.resize(n);
+        level.resize(n);
+      }
+      if (links.size() < n + levels) links.resize(n + levels);
+    }
+  };
+
+  // Pair -> rank for encode when every id fits in 16 bits: key (left << 16 | right) and rank in one 8-byte slot of
+  // a cuckoo table, at most a quarter full. A key sits in one of its two slots, so a lookup is two loads and two
+  // selects without a branch: most lookups are misses, and hit or miss is close to random.
+  static constexpr std::uint32_t packed_empty = std::numeric_limits<std::uint32_t>::max();
+  [[nodiscard]] std::uint32_t packed_slot(std::uint32_t key, int which) const noexcept {
+    const std::uint32_t h = key * (which == 0 ? 0x9E3779B1U : 0x85EBCA77U) + (which == 0 ? 0U : packed_seed_);
+    return (h ^ (h >> 15)) >> packed_shift_;
+  }
+  [[nodiscard]] std::uint32_t packed_rank(token_id l, token_id r) const noexcept {
+    const std::uint32_t key = (static_cast<std::uint32_t>(l) << 16) | static_cast<std::uint32_t>(r);
+    const std::uint64_t a = packed_ranks_[packed_slot(key, 0)], b = packed_ranks_[packed_slot(key, 1)];
+    std::uint32_t out = bpe_pair_table::npos;
+    out = static_cast<std::uint32_t>(a >> 32) == key ? static_cast<std::uint32_t>(a) : out;
+    out = static_cast<std::uint32_t>(b >> 32) == key ? static_cast<std::uint32_t>(b) : out;
+    return out;
+  }
+  void build_packed_ranks() {
+    packed_ranks_.clear();
+    if (vocab_.size() >= 0xFFFF || merges_.empty()) return;  // ids up to 65534, so no key equals packed_empty
+    std::size_t cap = 16;
+    while (cap < 2 * merges_.size()) cap *= 2;
+    for (packed_seed_ = 0;; ++packed_seed_) {  // a failed insertion (a cycle) retries with another second hash
+      if (packed_seed_ == 8) {
+        cap *= 2;
+        packed_seed_ = 0;
+      }
+      if (try_build_packed(cap)) return;
+    }
+  }
+  bool try_build_packed(std::size_t cap) {
+    constexpr std::uint64_t empty = ~std::uint64_t{0};
+    packed_ranks_.assign(cap, empty);
+    packed_shift_ = 32 - std::countr_zero(cap);
+    for (std::size_t i = 0; i < merges_.size(); ++i) {
+      const bpe_merge m = merges_[i];
+      const std::uint32_t rank_i = rank(m.left, m.right);
+      if (rank_i != i) continue;  // a duplicate pair: its last entry is inserted
+      std::uint64_t item =
+          (std::uint64_t{(static_cast<std::uint32_t>(m.left) << 16) | static_cast<std::uint32_t>(m.right)} << 32) |
+          rank_i;
+      std::uint32_t slot = packed_slot(static_cast<std::uint32_t>(item >> 32), 0);
+      for (int kick = 0;; ++kick) {
+        if (kick == 256) return false;
+        std::swap(item, packed_ranks_[slot]);
+        if (item == empty) break;
+        const auto key = static_cast<std::uint32_t>(item >> 32);  // evicted: move it to its other slot
+        const std::uint32_t s0 = packed_slot(key, 0);
+        slot = slot == s0 ? packed_slot(key, 1) : s0;
+      }
+    }
+    return true;
+  }
+
+  // Effective merges only (a pair's last entry): merge i is monotone when its result's first use as the left or
+  // right of an effective merge comes after i. A result re-created by a later merge can break it.
+  [[nodiscard]] bool ranks_are_monotone() const {
+    constexpr std::uint32_t unused = std::numeric_limits<std::uint32_t>::max();
+    std::vector<std::uint32_t> first_use(static_cast<std::size_t>(vocab_.size()), unused);
+    for (std::size_t i = 0; i < merges_.size(); ++i) {
+      const bpe_merge m = merges_[i];
+      if (rank(m.left, m.right) != i) continue;
+      for (const token_id t : {m.left, m.right}) {
+        std::uint32_t& f = first_use[static_cast<std::size_t>(t)];
+        f = std::min(f, static_cast<std::uint32_t>(i));
+      }
+    }
+    for (std::size_t i = 0; i < merges_.size(); ++i) {
+      const bpe_merge m = merges_[i];
+      if (rank(m.left, m.right) == i && first_use[static_cast<std::size_t>(m.result)] <= i) return false;
+    }
+    return true;
+  }
+
   std::int32_t alphabet_size_ = 0;
   std::vector<bpe_merge> merges_;
   bpe_vocab vocab_;
   bpe_pair_table ranks_;  // pair -> rank of its last entry
+  bool monotone_ = true;
+  std::vector<std::uint64_t> packed_ranks_;  // empty when some id needs more than 16 bits
+  int packed_shift_ = 32;
+  std::uint32_t packed_seed_ = 0;
 };
 
 /// Node layouts of the trainer's word array. All words live in one global array of nodes; a node holds its symbol

@@ -183,21 +183,11 @@ inline any_tokenizer any_tokenizer::make(std::string_view paradigm, const paradi
 
 inline any_tokenizer any_tokenizer::load(const std::filesystem::path& path) {
   if (std::filesystem::is_directory(path)) return {"fast-hf", import_hf(path)};
-  const std::string text = detail::read_file(path, "any_tokenizer::load");
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    detail::raise<format_error>("any_tokenizer::load: '", path.string(), "' is not valid JSON (", e.what(), ")");
-  }
+  const json j = detail::read_json_file(path, "any_tokenizer::load");
   const json content = j.is_object() && j.contains("tokenizer") ? j["tokenizer"] : json::object();
   const auto attempt = [&]<class Tok>(const char* name) -> std::optional<any_tokenizer> {
     if (!kinds_match<Tok>(content)) return std::nullopt;
-    try {
-      return any_tokenizer(name, Tok::from_json(j));
-    } catch (const format_error& e) {
-      detail::raise<format_error>(e.what(), " [file '", path.string(), "']");
-    }
+    return detail::naming_file(path, "any_tokenizer::load", [&] { return any_tokenizer(name, Tok::from_json(j)); });
   };
   if (auto t = attempt.template operator()<fast>("fast")) return *t;
   if (auto t = attempt.template operator()<stable_fast>("stable-fast")) return *t;

@@ -319,18 +319,8 @@ class tokenizer {
 
   /// Loads a file written by save(). @throws format_error naming the file and the problem
   [[nodiscard]] static tokenizer load(const std::filesystem::path& path) {
-    const std::string text = detail::read_file(path, "tokenizer::load");
-    json j;
-    try {
-      j = json::parse(text);
-    } catch (const json::parse_error& e) {
-      detail::raise<format_error>("tokenizer::load: '", path.string(), "' is not valid JSON (", e.what(), ")");
-    }
-    try {
-      return from_json(j);
-    } catch (const format_error& e) {
-      detail::raise<format_error>(e.what(), " [file '", path.string(), "']");
-    }
+    const json j = detail::read_json_file(path, "tokenizer::load");
+    return detail::naming_file(path, "tokenizer::load", [&] { return from_json(j); });
   }
 
  private:
@@ -377,7 +367,15 @@ class tokenizer {
     } catch (const decode_error& e) {
       return failure{e.what()};
     }
-    return render(coeffs, length);
+    matrix_d actions = render(coeffs, length);
+    // Finite but huge code values (a model's output is untrusted) can overflow the inverse transform or the
+    // denormalization: never hand back infinite actions as if they were a trajectory.
+    for (index r = 0; r < actions.rows(); ++r)
+      for (index c = 0; c < actions.cols(); ++c)
+        if (!std::isfinite(actions(r, c))) [[unlikely]]
+          return fail("tokenizer::decode: the code renders to a non-finite action (", actions(r, c), " at row ", r,
+                      ", dim ", c, "): its values are beyond what the transform and normalizer can represent");
+    return actions;
   }
 
   [[no_unique_address]] N normalizer_{};

@@ -7,31 +7,17 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <random>
 #include <string>
 #include <system_error>
 
 #include "../support/data.hpp"
+#include "../support/walks.hpp"
 #include "acttok/any_tokenizer.hpp"
 #include "acttok/codec/hf_bpe.hpp"
 #include "acttok/hf.hpp"
 #include "acttok/paradigms.hpp"
 
 namespace acttok::test {
-
-inline dataset<double> walks(int episodes, int steps, int dims, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> n(0.0, 0.05);
-  dataset<double> data;
-  for (int e = 0; e < episodes; ++e) {
-    matrix_d ep(steps, dims);
-    for (int d = 0; d < dims; ++d) ep(0, d) = n(rng) * 10;
-    for (int t = 1; t < steps; ++t)
-      for (int d = 0; d < dims; ++d) ep(t, d) = ep(t - 1, d) + n(rng);
-    data.push_back(ep);
-  }
-  return data;
-}
 
 /// D = 3 training data shared by the tests.
 inline const dataset<double>& training() {

@@ -145,6 +145,19 @@ TEST_CASE("bad input: non-finite value in a continuous code") {
   check_refused(fitted_fourier_flow(), code, "passthrough::decode: value -inf at position 3 is not finite");
 }
 
+TEST_CASE("bad input: finite code values too large to render") {
+  // Finite but huge coefficients overflow the inverse DCT / denormalization: refused, never infinite actions.
+  auto code = fitted_fourier_flow().encode(first_chunk(fitted_fourier_flow()));
+  const auto original = code;
+  code[0] = std::numeric_limits<double>::max();
+  check_refused(fitted_fourier_flow(), code, "tokenizer::decode: the code renders to a non-finite action (inf at row 0, dim 0)");
+  code[0] = -std::numeric_limits<double>::max();
+  check_refused(fitted_fourier_flow(), code, "tokenizer::decode: the code renders to a non-finite action (-inf at row 0, dim 0)");
+  code = original;
+  code[0] = 1e200;  // large but representable: decodes
+  CHECK(fitted_fourier_flow().try_decode(code));
+}
+
 TEST_CASE("bad input: a code of the wrong kind for the paradigm") {
   auto tok = any_tokenizer::make("fast", {.horizon = 8, .stride = 2, .vocab_size = 200});
   tok.fit(test::training());

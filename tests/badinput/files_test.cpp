@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 
 #include <bit>
+#include <cerrno>
 #include <csignal>
 #include <cstring>
 
@@ -205,6 +206,40 @@ TEST_CASE("bad input: malformed field in a tokenizer file (checksum valid)") {
   j["tokenizer"]["dims"] = -1;
   CHECK_THROWS_WITH_AS((void)fast::from_json(with_checksum(j)), "tokenizer::load: field 'dims' is -1, expected >= 0",
                        format_error);
+  // Integer fields take JSON integers in range only: no truncation of 2.5, no undefined conversion of 1e300.
+  j = test::fitted_fast().to_json();
+  j["tokenizer"]["chunker"]["horizon"] = 2.5;
+  CHECK_THROWS_WITH_AS((void)fast::from_json(with_checksum(j)),
+                       doctest::Contains("fixed_chunker::from_json: field 'horizon' is 2.5, expected an integer in ["),
+                       format_error);
+  j["tokenizer"]["chunker"]["horizon"] = 1e300;
+  CHECK_THROWS_WITH_AS((void)fast::from_json(with_checksum(j)),
+                       doctest::Contains("field 'horizon' is 1e+300, expected an integer in ["), format_error);
+  j = test::fitted_fast().to_json();
+  j["version"] = 4294967297LL;  // 2^32 + 1 would wrap to 1 in an int
+  CHECK_THROWS_WITH_AS((void)fast::from_json(j),
+                       "tokenizer::load: field 'version' is 4294967297, expected an integer in [-2147483648, "
+                       "2147483647]",
+                       format_error);
+  j = test::fitted_vq().to_json();
+  j["tokenizer"]["codec"]["dim"] = std::int64_t{1} << 62;  // codes·dim overflows 64 bits
+  CHECK_THROWS_WITH_AS((void)vq::from_json(with_checksum(j)),
+                       doctest::Contains("residual_vq::from_json: codebook 0 has"), format_error);
+}
+
+TEST_CASE("bad input: a tokenizer file with a number beyond double's range") {
+  // nlohmann reports 1e5000 as out_of_range, not parse_error: still a format_error naming the file.
+  const scratch dir("huge_number");
+  test::fitted_fast().save(dir / "good.json");
+  std::string text = slurp(dir / "good.json");
+  const auto pos = text.find("\"dims\": ");
+  REQUIRE(pos != std::string::npos);
+  text.insert(pos + 8, "1e5000, \"x\": ");
+  spit(dir / "huge.json", text);
+  CHECK_THROWS_WITH_AS((void)fast::load(dir / "huge.json"), doctest::Contains("huge.json' is not valid JSON ("),
+                       format_error);
+  CHECK_THROWS_WITH_AS((void)any_tokenizer::load(dir / "huge.json"),
+                       doctest::Contains("any_tokenizer::load: '"), format_error);
 }
 
 TEST_CASE("bad input: missing tokenizer file") {
@@ -258,7 +293,7 @@ TEST_CASE("a save whose write fails half-way leaves the good file intact") {
   }
   setrlimit(RLIMIT_FSIZE, &old);
   std::signal(SIGXFSZ, previous);
-  CHECK(message == "tokenizer::save: error writing '" + file.string() + ".partial'");
+  CHECK(message == "tokenizer::save: error writing '" + file.string() + ".partial': " + std::strerror(EFBIG));
   CHECK(slurp(file) == good);
   CHECK_FALSE(std::filesystem::exists(file.string() + ".partial"));
   CHECK(binning::load(file).to_json().dump() == test::fitted_binning().to_json().dump());

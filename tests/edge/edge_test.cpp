@@ -9,10 +9,10 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <random>
 #include <string>
 #include <vector>
 
+#include "../support/walks.hpp"
 #include "acttok/any_tokenizer.hpp"
 #include "acttok/paradigms.hpp"
 
@@ -20,19 +20,7 @@ using namespace acttok;
 
 namespace {
 
-dataset<double> walks(int episodes, int steps, int dims, unsigned seed, double step = 0.05) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> n(0.0, step);
-  dataset<double> data;
-  for (int e = 0; e < episodes; ++e) {
-    matrix_d ep(steps, dims);
-    for (int d = 0; d < dims; ++d) ep(0, d) = n(rng) * 10;
-    for (int t = 1; t < steps; ++t)
-      for (int d = 0; d < dims; ++d) ep(t, d) = ep(t - 1, d) + n(rng);
-    data.push_back(ep);
-  }
-  return data;
-}
+using test::walks;
 
 dataset<double> scaled(dataset<double> data, double factor) {
   for (auto& ep : data) ep *= factor;
@@ -155,24 +143,22 @@ TEST_CASE("edge: subnormal action values") {
   }
 }
 
-// Known problem, reported to the lead (normalize/quantile.hpp): a range near 1e-310 makes 1/half overflow, so the
-// normalizer emits inf/NaN and a later stage refuses the data with a message about "-nan" coefficients. The data
-// should either normalize (divide instead of multiplying by the overflowed inverse) or be refused by the
-// normalizer itself, naming the dimension and its range. should_fail: this test starts failing once that is fixed;
-// then drop the decorator.
-TEST_CASE("edge: a subnormal range is refused by the normalizer or normalized, never turned into NaN" *
-          doctest::should_fail()) {
+// A range near 1e-310 makes 1/half overflow: the normalizer divides instead, so the data normalizes to finite
+// values in [-1, 1] (and round trips), instead of inf/NaN that a later stage would refuse with a message about nan.
+TEST_CASE("edge: a subnormal range normalizes to finite values") {
   const auto data = scaled(walks(4, 30, 3, 6), 1e-310);
   auto tok = make_fast({.horizon = 4, .stride = 1, .vocab_size = 512});
-  try {
-    tok.fit(data, {.threads = 1});
-  } catch (const invalid_input& e) {
-    const std::string what = e.what();
-    CHECK(what.find("nan") == std::string::npos);
-    CHECK(what.find("inf") == std::string::npos);
-    return;
-  }
-  CHECK(tok.normalizer().normalize(data[0]).allFinite());
+  tok.fit(data, {.threads = 1});
+  const matrix_d y = tok.normalizer().normalize(data[0]);
+  REQUIRE(y.allFinite());
+  // The same as normalizing the unscaled data (subnormals near 1e-310 keep ~44 bits).
+  auto unscaled = make_fast({.horizon = 4, .stride = 1, .vocab_size = 512});
+  unscaled.fit(walks(4, 30, 3, 6), {.threads = 1});
+  CHECK((y - unscaled.normalizer().normalize(walks(4, 30, 3, 6)[0])).cwiseAbs().maxCoeff() < 1e-9);
+  const matrix_f yf = tok.normalizer().normalize(matrix_f(data[0].cast<float>()));
+  CHECK(yf.allFinite());  // float data this small is zero or subnormal; still no inf/NaN
+  const matrix_d chunk = data[0].topRows(4);
+  CHECK(tok.decode(tok.encode(chunk)).allFinite());
 }
 
 TEST_CASE("edge: -0.0 encodes like +0.0 and survives save/load") {

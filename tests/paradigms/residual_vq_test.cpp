@@ -196,7 +196,7 @@ TEST_CASE("residual_vq: input errors and save/load round trip") {
   auto j = vq.to_json();
   j["codebooks"][1].erase(0);
   CHECK_THROWS_WITH_AS((void)residual_vq::from_json(j),
-                       doctest::Contains("codebook 1 has 29 values, expected codes·dim = 30"), acttok::format_error);
+                       doctest::Contains("codebook 1 has 29 values, expected codes·dim = 6·5"), acttok::format_error);
   j = vq.to_json();
   j["ids"] = "mixed";
   CHECK_THROWS_WITH_AS((void)residual_vq::from_json(j), doctest::Contains("field 'ids' is 'mixed'"),

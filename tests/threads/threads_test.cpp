@@ -5,11 +5,11 @@
 
 #include <atomic>
 #include <cstring>
-#include <random>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "../support/walks.hpp"
 #include "acttok/any_tokenizer.hpp"
 #include "acttok/hf.hpp"
 #include "acttok/paradigms.hpp"
@@ -20,19 +20,7 @@ namespace {
 
 constexpr unsigned kThreads = 8;
 
-acttok::dataset<double> walks(int episodes, int steps, int dims, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> n(0.0, 0.05);
-  acttok::dataset<double> data;
-  for (int e = 0; e < episodes; ++e) {
-    matrix_d ep(steps, dims);
-    for (int d = 0; d < dims; ++d) ep(0, d) = n(rng) * 10;
-    for (int t = 1; t < steps; ++t)
-      for (int d = 0; d < dims; ++d) ep(t, d) = ep(t - 1, d) + n(rng);
-    data.push_back(ep);
-  }
-  return data;
-}
+using acttok::test::walks;
 
 const acttok::dataset<double>& training() {
   static const auto data = walks(8, 60, 4, 11);
@@ -54,26 +42,34 @@ std::vector<matrix_d> chunks_of(const Tok& tok) {
   return out;
 }
 
-/// Every thread walks all chunks from its own starting point, encoding and decoding each and comparing with the
-/// single-threaded results; a start barrier makes the threads really overlap. Returns the number of mismatches.
-template <class Tok>
-int hammer(const Tok& tok, const std::vector<matrix_d>& chunks, const std::vector<typename Tok::code>& codes,
-           const std::vector<matrix_d>& decoded) {
-  std::atomic<int> mismatches{0};
+/// Runs body(t) for t = 0 … kThreads − 1, each on its own thread; a start barrier makes the threads really overlap.
+template <class F>
+void run_together(F body) {
   std::atomic<unsigned> ready{0};
   std::vector<std::thread> pool;
   for (unsigned t = 0; t < kThreads; ++t)
     pool.emplace_back([&, t] {
       ready.fetch_add(1);
       while (ready.load() < kThreads) std::this_thread::yield();
-      for (std::size_t k = 0; k < chunks.size(); ++k) {
-        const std::size_t i = (k + t * 7) % chunks.size();
-        if (tok.encode(chunks[i]) != codes[i]) mismatches.fetch_add(1);
-        const auto r = tok.try_decode(codes[i]);
-        if (!r || !same_bits(r.value(), decoded[i])) mismatches.fetch_add(1);
-      }
+      body(t);
     });
   for (auto& th : pool) th.join();
+}
+
+/// Every thread walks all chunks from its own starting point, encoding and decoding each and comparing with the
+/// single-threaded results. Returns the number of mismatches.
+template <class Tok>
+int hammer(const Tok& tok, const std::vector<matrix_d>& chunks, const std::vector<typename Tok::code>& codes,
+           const std::vector<matrix_d>& decoded) {
+  std::atomic<int> mismatches{0};
+  run_together([&](unsigned t) {
+    for (std::size_t k = 0; k < chunks.size(); ++k) {
+      const std::size_t i = (k + t * 7) % chunks.size();
+      if (tok.encode(chunks[i]) != codes[i]) mismatches.fetch_add(1);
+      const auto r = tok.try_decode(codes[i]);
+      if (!r || !same_bits(r.value(), decoded[i])) mismatches.fetch_add(1);
+    }
+  });
   return mismatches.load();
 }
 
@@ -140,20 +136,14 @@ TEST_CASE("DCT bases first built by many threads at once are the single-threaded
   const std::vector<acttok::index> lengths = {37, 41, 43, 47, 53, 59, 601, 613};
   std::vector<std::vector<matrix_d>> forward(kThreads), inverse(kThreads);
   std::vector<std::vector<acttok::matrix_f>> forward_f(kThreads);
-  std::atomic<unsigned> ready{0};
-  std::vector<std::thread> pool;
-  for (unsigned t = 0; t < kThreads; ++t)
-    pool.emplace_back([&, t] {
-      ready.fetch_add(1);
-      while (ready.load() < kThreads) std::this_thread::yield();
-      for (std::size_t k = 0; k < lengths.size(); ++k) {
-        const acttok::index n = lengths[(k + t) % lengths.size()];
-        forward[t].push_back(dct.forward(matrix_d(walk.topRows(n))));
-        forward_f[t].push_back(dct.forward(acttok::matrix_f(walk.topRows(n).cast<float>())));
-        inverse[t].push_back(dct.inverse(forward[t].back(), n));
-      }
-    });
-  for (auto& th : pool) th.join();
+  run_together([&](unsigned t) {
+    for (std::size_t k = 0; k < lengths.size(); ++k) {
+      const acttok::index n = lengths[(k + t) % lengths.size()];
+      forward[t].push_back(dct.forward(matrix_d(walk.topRows(n))));
+      forward_f[t].push_back(dct.forward(acttok::matrix_f(walk.topRows(n).cast<float>())));
+      inverse[t].push_back(dct.inverse(forward[t].back(), n));
+    }
+  });
   for (unsigned t = 0; t < kThreads; ++t)
     for (std::size_t k = 0; k < lengths.size(); ++k) {
       const acttok::index n = lengths[(k + t) % lengths.size()];

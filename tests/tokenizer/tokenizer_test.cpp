@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include "../support/int_codec.hpp"
+#include "../support/walks.hpp"
 #include "acttok/chunk/fixed.hpp"
 #include "acttok/normalize/quantile.hpp"
 #include "acttok/quantize/scale_round.hpp"
@@ -11,36 +12,22 @@
 
 #include <filesystem>
 #include <fstream>
-#include <random>
 
 using tok_t = acttok::tokenizer<acttok::quantile_normalizer, acttok::fixed_chunker, acttok::dct2, acttok::scale_round,
                                 acttok::test::offset_codec>;
 using acttok::matrix_d;
 
 namespace {
-acttok::dataset<double> random_walks(int episodes, int steps, int dims, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> n(0.0, 0.05);
-  acttok::dataset<double> data;
-  for (int e = 0; e < episodes; ++e) {
-    matrix_d ep(steps, dims);
-    for (int d = 0; d < dims; ++d) ep(0, d) = n(rng) * 10;
-    for (int t = 1; t < steps; ++t)
-      for (int d = 0; d < dims; ++d) ep(t, d) = ep(t - 1, d) + n(rng);
-    data.push_back(ep);
-  }
-  return data;
-}
 tok_t fitted(int dims = 3) {
   tok_t t(acttok::quantile_normalizer{}, acttok::fixed_chunker{10, 5}, acttok::dct2{}, acttok::scale_round{10.0},
           acttok::test::offset_codec{});
-  t.fit(random_walks(6, 60, dims, 7));
+  t.fit(acttok::test::walks(6, 60, dims, 7));
   return t;
 }
 }  // namespace
 
 TEST_CASE("fit, encode and decode a chunk; the error is bounded by the rounding") {
-  const auto data = random_walks(6, 60, 3, 7);
+  const auto data = acttok::test::walks(6, 60, 3, 7);
   const tok_t t = fitted();
   REQUIRE(t.fitted());
   CHECK(t.dims() == 3);
@@ -59,7 +46,7 @@ TEST_CASE("fit, encode and decode a chunk; the error is bounded by the rounding"
 }
 
 TEST_CASE("encode in float keeps the pipeline in float and agrees with double away from ties") {
-  const auto data = random_walks(6, 60, 3, 7);
+  const auto data = acttok::test::walks(6, 60, 3, 7);
   const tok_t t = fitted();
   const matrix_d c = t.chunk(data[2]).front();
   const auto cd = t.encode(c);
@@ -81,7 +68,7 @@ TEST_CASE("chunks past the end repeat the last action") {
 }
 
 TEST_CASE("decode infers H from the symbol count and renders at other lengths") {
-  const auto data = random_walks(6, 60, 3, 7);
+  const auto data = acttok::test::walks(6, 60, 3, 7);
   const tok_t t = fitted();
   matrix_d c = data[0].topRows(7);
   const auto code = t.encode(c);
@@ -139,7 +126,7 @@ TEST_CASE("reference and relaxed decode modes are explicit and reproduce their r
 }
 
 TEST_CASE("save and load: identical encodes and decodes, byte-identical files, damage detected") {
-  const auto data = random_walks(6, 60, 3, 7);
+  const auto data = acttok::test::walks(6, 60, 3, 7);
   const tok_t t = fitted();
   const auto dir = std::filesystem::temp_directory_path() / "acttok_tokenizer_test";
   std::filesystem::create_directories(dir);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "acttok/codec/concepts.hpp"
+#include "acttok/codec/detail/id_mapping.hpp"
 #include "acttok/core/error.hpp"
 #include "acttok/core/result.hpp"
 #include "acttok/core/serialize.hpp"
@@ -39,8 +40,8 @@ class direct {
   using code_type = token_id;
   static constexpr std::string_view kind = "direct";
 
-  /// How symbols become ids; see the class comment.
-  enum class mapping { offset, from_end };
+  /// How symbols become ids (symbol lo is raw code 0); see the class comment.
+  using mapping = id_mapping;
 
   /// Construction parameters.
   struct options {
@@ -111,8 +112,7 @@ class direct {
         return fail("direct::decode: token ", id, " at position ", i, " is outside the action range [", first, ", ",
                     last, "]");
       // 64-bit: with clipping any int32 id is accepted, and V − 1 − id must not overflow.
-      std::int64_t s = opt_.map == mapping::from_end ? std::int64_t{a.lo} + (opt_.vocab_size - 1 - id)
-                                                      : std::int64_t{a.lo} + (id - opt_.offset);
+      std::int64_t s = std::int64_t{a.lo} + id_rule().raw(id);
       s = std::clamp<std::int64_t>(s, a.lo, a.hi);  // a no-op for in-range ids
       out[i] = static_cast<symbol>(s);
     }
@@ -134,18 +134,17 @@ class direct {
   /// The id of an in-alphabet symbol (no check).
   [[nodiscard]] token_id id_of(symbol s) const noexcept {
     const std::int64_t lo = opt_.alphabet ? opt_.alphabet->lo : 0;
-    const std::int64_t id = opt_.map == mapping::from_end ? opt_.vocab_size - 1 - (s - lo) : s - lo + opt_.offset;
-    return static_cast<token_id>(id);
+    return static_cast<token_id>(id_rule().id(s - lo));
   }
 
   /// Lowest and highest action id (an empty range, first > last, when unfitted).
   [[nodiscard]] std::int64_t first_id() const noexcept {
     if (!opt_.alphabet) return 0;
-    return opt_.map == mapping::from_end ? opt_.vocab_size - opt_.alphabet->size() : opt_.offset;
+    return id_rule().first_id(opt_.alphabet->size());
   }
   [[nodiscard]] std::int64_t last_id() const noexcept {
     if (!opt_.alphabet) return -1;
-    return opt_.map == mapping::from_end ? opt_.vocab_size - 1 : opt_.offset + opt_.alphabet->size() - 1;
+    return id_rule().last_id(opt_.alphabet->size());
   }
 
   /// Ids are in [0, vocab_size()): V for from_end, offset + n for offset mapping.
@@ -159,12 +158,8 @@ class direct {
 
   /// {"kind", "mapping", "offset", "vocab_size", "clip_out_of_range", "alphabet": [lo, hi] or null}.
   [[nodiscard]] json to_json() const {
-    json j{{"kind", kind},
-           {"mapping", opt_.map == mapping::from_end ? "from_end" : "offset"},
-           {"offset", opt_.offset},
-           {"vocab_size", opt_.vocab_size},
-           {"clip_out_of_range", opt_.clip_out_of_range},
-           {"alphabet", nullptr}};
+    json j{{"kind", kind}, {"clip_out_of_range", opt_.clip_out_of_range}, {"alphabet", nullptr}};
+    detail::write_id_mapping(j, opt_.map, opt_.offset, opt_.vocab_size);
     if (opt_.alphabet) j["alphabet"] = json::array({opt_.alphabet->lo, opt_.alphabet->hi});
     return j;
   }
@@ -175,16 +170,7 @@ class direct {
     const auto k = detail::get_field<std::string>(j, where, "kind");
     if (k != kind) detail::raise<format_error>(where, ": kind is '", k, "', expected '", kind, "'");
     options opt;
-    const auto map = detail::get_field<std::string>(j, where, "mapping");
-    if (map == "offset") {
-      opt.map = mapping::offset;
-    } else if (map == "from_end") {
-      opt.map = mapping::from_end;
-    } else {
-      detail::raise<format_error>(where, ": field 'mapping' is '", map, "', expected 'offset' or 'from_end'");
-    }
-    opt.offset = detail::get_field<token_id>(j, where, "offset");
-    opt.vocab_size = detail::get_field<std::int64_t>(j, where, "vocab_size");
+    detail::read_id_mapping(j, where, opt.map, opt.offset, opt.vocab_size);
     opt.clip_out_of_range = detail::get_field<bool>(j, where, "clip_out_of_range");
     const json& a = detail::get_field<json>(j, where, "alphabet");
     if (!a.is_null()) {
@@ -204,6 +190,8 @@ class direct {
   }
 
  private:
+  [[nodiscard]] detail::id_map id_rule() const noexcept { return {opt_.map, opt_.offset, opt_.vocab_size}; }
+
   template <class E>
   [[nodiscard]] symbol_range require_alphabet(std::string_view where) const {
     if (!opt_.alphabet) detail::raise<E>(where, ": not fitted (no alphabet)");

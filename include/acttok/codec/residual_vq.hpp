@@ -3,6 +3,7 @@
 #pragma once
 
 #include "acttok/codec/concepts.hpp"
+#include "acttok/codec/detail/id_mapping.hpp"
 #include "acttok/core/error.hpp"
 #include "acttok/core/result.hpp"
 #include "acttok/core/serialize.hpp"
@@ -117,7 +118,7 @@ class residual_vq {
   /// Whether layers share the id space; see the class comment.
   enum class id_convention { shared, per_layer };
   /// How raw ids become token ids; see the class comment.
-  enum class mapping { offset, from_end };
+  using mapping = id_mapping;
 
   /// Construction and fit parameters.
   struct options {
@@ -245,11 +246,11 @@ class residual_vq {
     Eigen::RowVectorXd sum = Eigen::RowVectorXd::Zero(dim_);
     for (index l = 0; l < opt_.layers; ++l) {
       const std::int64_t id = code[static_cast<std::size_t>(l)];
-      const std::int64_t raw = opt_.map == mapping::from_end ? opt_.vocab_size - 1 - id : id - opt_.offset;
+      const std::int64_t raw = id_rule().raw(id);
       const std::int64_t raw_lo = opt_.ids == id_convention::per_layer ? std::int64_t{l} * opt_.codes : 0;
       const std::int64_t raw_hi = raw_lo + opt_.codes - 1;
       if (!clip && (raw < raw_lo || raw > raw_hi)) {
-        const std::int64_t first = opt_.map == mapping::from_end ? opt_.vocab_size - 1 - raw_hi : opt_.offset + raw_lo;
+        const std::int64_t first = std::min(id_rule().id(raw_lo), id_rule().id(raw_hi));
         return fail("residual_vq::decode: token ", id, " at position ", l, " is outside layer ", l, "'s range [",
                     first, ", ", first + opt_.codes - 1, "]");
       }
@@ -299,18 +300,17 @@ class residual_vq {
   [[nodiscard]] json to_json() const {
     json books = json::array();
     for (const matrix_d& cb : codebooks_) books.push_back(std::vector<double>(cb.data(), cb.data() + cb.size()));
-    return json{{"kind", kind},
+    json j{{"kind", kind},
                 {"layers", opt_.layers},
                 {"codes", opt_.codes},
                 {"iterations", opt_.iterations},
                 {"seed", opt_.seed},
                 {"ids", opt_.ids == id_convention::shared ? "shared" : "per_layer"},
-                {"mapping", opt_.map == mapping::from_end ? "from_end" : "offset"},
-                {"offset", opt_.offset},
-                {"vocab_size", opt_.vocab_size},
                 {"dim", dim_},
                 {"codebooks", books},
                 {"layer_mse", layer_mse_}};
+    detail::write_id_mapping(j, opt_.map, opt_.offset, opt_.vocab_size);
+    return j;
   }
 
   /// @throws format_error  on a missing or mistyped field, another kind, bad options, or codebooks whose sizes or
@@ -333,16 +333,7 @@ class residual_vq {
     } else {
       detail::raise<format_error>(where, ": field 'ids' is '", ids, "', expected 'shared' or 'per_layer'");
     }
-    const auto map = detail::get_field<std::string>(j, where, "mapping");
-    if (map == "offset") {
-      opt.map = mapping::offset;
-    } else if (map == "from_end") {
-      opt.map = mapping::from_end;
-    } else {
-      detail::raise<format_error>(where, ": field 'mapping' is '", map, "', expected 'offset' or 'from_end'");
-    }
-    opt.offset = detail::get_field<token_id>(j, where, "offset");
-    opt.vocab_size = detail::get_field<std::int64_t>(j, where, "vocab_size");
+    detail::read_id_mapping(j, where, opt.map, opt.offset, opt.vocab_size);
     out.validate<format_error>(where);
     const auto dim = detail::get_field<index>(j, where, "dim");
     const auto books = detail::get_field<std::vector<std::vector<double>>>(j, where, "codebooks");
@@ -353,9 +344,10 @@ class residual_vq {
                                   ", expected ", opt.layers, " layers with dim > 0");
     for (index l = 0; l < opt.layers; ++l) {
       const auto& b = books[static_cast<std::size_t>(l)];
-      if (static_cast<index>(b.size()) != opt.codes * dim)
+      // Compared by division: codes·dim of a hostile file can overflow.
+      if (b.size() % static_cast<std::size_t>(opt.codes) != 0 || static_cast<index>(b.size()) / opt.codes != dim)
         detail::raise<format_error>(where, ": codebook ", l, " has ", b.size(), " values, expected codes·dim = ",
-                                    opt.codes * dim);
+                                    opt.codes, "·", dim);
       for (std::size_t i = 0; i < b.size(); ++i)
         if (!std::isfinite(b[i]))
           detail::raise<format_error>(where, ": codebook ", l, " value ", b[i], " at index ", i, " is not finite");
@@ -374,9 +366,11 @@ class residual_vq {
     return opt_.ids == id_convention::per_layer ? std::int64_t{opt_.layers} * opt_.codes : std::int64_t{opt_.codes};
   }
 
+  [[nodiscard]] detail::id_map id_rule() const noexcept { return {opt_.map, opt_.offset, opt_.vocab_size}; }
+
   [[nodiscard]] token_id id_of(index layer, index c) const noexcept {
     const std::int64_t raw = (opt_.ids == id_convention::per_layer ? std::int64_t{layer} * opt_.codes : 0) + c;
-    return static_cast<token_id>(opt_.map == mapping::from_end ? opt_.vocab_size - 1 - raw : opt_.offset + raw);
+    return static_cast<token_id>(id_rule().id(raw));
   }
 
   template <class E>

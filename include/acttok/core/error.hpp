@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cassert>  // at file scope: ACTTOK_ASSERT below must not pull assert.h into namespace acttok
+#include <charconv>
+#include <concepts>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -36,12 +38,24 @@ class format_error : public error {
 
 namespace detail {
 
-/// Concatenates `parts` with operator<< (numbers at full precision).
+/// Writes one message part; floating-point values in their shortest form that reads back to the same value
+/// (0.9, not 0.90000000000000002), so a message names the exact number without noise digits.
+template <class Part>
+void append_part(std::ostringstream& out, const Part& part) {
+  if constexpr (std::floating_point<Part>) {
+    char buf[64];
+    const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, part);
+    out.write(buf, ec == std::errc{} ? end - buf : 0);
+  } else {
+    out << part;
+  }
+}
+
+/// Concatenates `parts` with operator<< (floating-point values exact and shortest, see append_part).
 template <class... Parts>
 [[nodiscard]] std::string concat(const Parts&... parts) {
   std::ostringstream out;
-  out.precision(17);
-  (out << ... << parts);
+  (append_part(out, parts), ...);
   return out.str();
 }
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// acttok: whole-file reads and crash-safe writes (temporary file, flush, rename over the target).
+// acttok: whole-file reads and crash-safe writes (temporary file, fsync, rename over the target, fsync the directory).
 #pragma once
 
 #include "acttok/core/error.hpp"
@@ -11,6 +11,14 @@
 #include <sstream>
 #include <string>
 #include <string_view>
+
+#if __has_include(<unistd.h>) && __has_include(<fcntl.h>)
+#include <fcntl.h>
+#include <unistd.h>
+#define ACTTOK_HAVE_POSIX_FILES 1
+#else
+#define ACTTOK_HAVE_POSIX_FILES 0
+#endif
 
 namespace acttok::detail {
 
@@ -24,23 +32,46 @@ namespace acttok::detail {
   return std::move(buf).str();
 }
 
-/// Writes `bytes` to `path` so that a crash never leaves a half-written file in its place: the bytes go to a
-/// sibling temporary file, which is renamed over `path` only after it was written and closed without error.
-/// @throws error naming the file if any step fails (the original file, if any, is untouched)
+/// Writes `bytes` to `path` so that neither a crash nor a power cut leaves a half-written file in its place: the
+/// bytes go to a sibling temporary file, which is flushed to the disk (fsync) and only then renamed over `path`;
+/// the directory is synced too so the rename itself is durable.
+/// @throws error naming the file if any step fails (the original file, if any, is untouched; no temporary is left)
 inline void write_file_atomically(const std::filesystem::path& path, std::string_view bytes, std::string_view where) {
   auto tmp = path;
   tmp += ".partial";
+  const auto fail = [&](std::string_view what, int err) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    raise<error>(where, ": ", what, " '", tmp.string(), "'", err != 0 ? ": " : "", err != 0 ? std::strerror(err) : "");
+  };
+#if ACTTOK_HAVE_POSIX_FILES
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) raise<error>(where, ": cannot create '", tmp.string(), "': ", std::strerror(errno));
+  for (std::size_t done = 0; done < bytes.size();) {
+    const ::ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : 0;
+      ::close(fd);
+      fail("error writing", err);
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    fail("cannot flush", err);
+  }
+  if (::close(fd) != 0) fail("error closing", errno);
+#else
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) raise<error>(where, ": cannot create '", tmp.string(), "': ", std::strerror(errno));
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     out.flush();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(tmp, ignored);
-      raise<error>(where, ": error writing '", tmp.string(), "'");
-    }
+    if (!out) fail("error writing", 0);
   }
+#endif
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
@@ -48,6 +79,14 @@ inline void write_file_atomically(const std::filesystem::path& path, std::string
     std::filesystem::remove(tmp, ignored);
     raise<error>(where, ": cannot rename '", tmp.string(), "' to '", path.string(), "': ", ec.message());
   }
+#if ACTTOK_HAVE_POSIX_FILES
+  // Best effort: a directory that cannot be opened or synced (some file systems) leaves the rename in the cache.
+  const auto parent = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  if (const int dir = ::open(parent.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dir >= 0) {
+    (void)::fsync(dir);
+    ::close(dir);
+  }
+#endif
 }
 
 }  // namespace acttok::detail

@@ -3,12 +3,18 @@
 #pragma once
 
 #include "acttok/core/error.hpp"
+#include "acttok/core/file.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <concepts>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
 #include <string>
 #include <string_view>
+#include <type_traits>
+#include <utility>
 
 namespace acttok {
 
@@ -24,16 +30,53 @@ concept Serializable = requires(const P p, const json& j) {
 
 namespace detail {
 
-/// Reads `object[field]` as T. Missing fields and wrong types are format_errors naming `where.field`.
+/// Reads `object[field]` as T. Missing fields and wrong types are format_errors naming `where.field`. An integer
+/// field must hold a JSON integer in T's range: nlohmann would truncate 2.5 to 2 and convert 1e300 with undefined
+/// behaviour.
 template <class T>
 [[nodiscard]] T get_field(const json& object, std::string_view where, std::string_view field) {
   if (!object.is_object()) raise<format_error>(where, ": expected a JSON object, found ", object.type_name());
   const auto it = object.find(field);
   if (it == object.end()) raise<format_error>(where, ": field '", field, "' is missing");
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    if (it->is_number()) {
+      const bool in_range = it->is_number_unsigned()  ? std::in_range<T>(it->template get<std::uint64_t>())
+                            : it->is_number_integer() ? std::in_range<T>(it->template get<std::int64_t>())
+                                                      : false;
+      if (!in_range)
+        raise<format_error>(where, ": field '", field, "' is ", it->dump(), ", expected an integer in [",
+                            +std::numeric_limits<T>::min(), ", ", +std::numeric_limits<T>::max(), "]");
+      return it->template get<T>();
+    }
+  }
   try {
     return it->template get<T>();
   } catch (const json::exception& e) {
     raise<format_error>(where, ": field '", field, "' has the wrong type (", it->type_name(), "): ", e.what());
+  }
+}
+
+/// Reads and parses a whole JSON file. @throws format_error naming `where` and the file if it cannot be read or is
+/// not valid JSON (including numbers beyond double's range, which nlohmann reports as out_of_range)
+[[nodiscard]] inline json read_json_file(const std::filesystem::path& path, std::string_view where) {
+  const std::string text = read_file(path, where);
+  try {
+    return json::parse(text);
+  } catch (const json::exception& e) {
+    raise<format_error>(where, ": '", path.string(), "' is not valid JSON (", e.what(), ")");
+  }
+}
+
+/// Runs `parse` (building an object from a file's JSON) so that every failure is a format_error naming the file:
+/// policies' format_errors get the file appended; a json::exception a parser let through becomes one too.
+template <class F>
+[[nodiscard]] auto naming_file(const std::filesystem::path& path, std::string_view where, F&& parse) -> decltype(parse()) {
+  try {
+    return std::forward<F>(parse)();
+  } catch (const format_error& e) {
+    raise<format_error>(e.what(), " [file '", path.string(), "']");
+  } catch (const json::exception& e) {
+    raise<format_error>(where, ": malformed content (", e.what(), ") [file '", path.string(), "']");
   }
 }
 

@@ -71,7 +71,7 @@ class mean_std_normalizer {
   template <Real S>
   [[nodiscard]] matrix<S> normalize_impl(const Eigen::Ref<const matrix<S>>& x) const {
     detail::check_dims(x, dims(), "mean_std_normalizer::normalize");
-    return detail::affine_forward<S>(x, mean_, inv_scale_);
+    return detail::affine_forward<S>(x, mean_, scale_, inv_scale_);
   }
 
   std::vector<double> mean_, std_;     // fitted

@@ -117,7 +117,7 @@ class quantile_normalizer {
   template <Real S>
   [[nodiscard]] matrix<S> normalize_impl(const Eigen::Ref<const matrix<S>>& x) const {
     detail::check_dims(x, dims(), "quantile_normalizer::normalize");
-    matrix<S> y = detail::affine_forward<S>(x, shift_, inv_scale_);
+    matrix<S> y = detail::affine_forward<S>(x, shift_, scale_, inv_scale_);
     if (opt_.clip) y = y.cwiseMax(S(-1)).cwiseMin(S(1));
     return y;
   }

@@ -49,15 +49,20 @@ void check_dims(const M& x, index dims, std::string_view where) {
     raise<invalid_input>(where, ": input has ", x.cols(), " dimensions, expected ", dims, " (fitted)");
 }
 
-/// y = (x - shift) * inv_scale per column, in the input's precision.
+/// y = (x - shift) / scale per column, as (x - shift) * inv_scale in the input's precision. A scale so small that
+/// its inverse overflows S (a subnormal range; or below ~3e-39 for float) is divided by in double instead, so tiny
+/// but valid ranges normalize to finite values rather than inf or NaN.
 template <Real S>
 matrix<S> affine_forward(const Eigen::Ref<const matrix<S>>& x, const std::vector<double>& shift,
-                         const std::vector<double>& inv_scale) {
+                         const std::vector<double>& scale, const std::vector<double>& inv_scale) {
   matrix<S> y(x.rows(), x.cols());
   for (index c = 0; c < x.cols(); ++c) {
-    const S s = static_cast<S>(shift[static_cast<std::size_t>(c)]);
-    const S k = static_cast<S>(inv_scale[static_cast<std::size_t>(c)]);
-    y.col(c) = (x.col(c).array() - s) * k;
+    const auto u = static_cast<std::size_t>(c);
+    const S k = static_cast<S>(inv_scale[u]);
+    if (std::isfinite(k)) [[likely]]
+      y.col(c) = (x.col(c).array() - static_cast<S>(shift[u])) * k;
+    else
+      y.col(c) = ((x.col(c).template cast<double>().array() - shift[u]) / scale[u]).template cast<S>();
   }
   return y;
 }

@@ -233,9 +233,9 @@ def run_train_encode(args, seqs, lo, w, env, one, hf_js, parts, results, rows):
 def run_chunks(args, w, one, hf_js, results, rows):
     # ---- BPE encode of FAST-like chunks: native bpe (a chunk is one word) and hf_bpe (chr, UTF-8, byte level,
     # GPT-2 pieces) against the engine on the same chunks, each codec's model exported to the engine. The engine
-    # keeps a word cache (10,000 words by default); it is measured three ways (see hf.js encode-ids) and the ratio
-    # uses "fresh": default settings, each repetition on a new tokenizer, so the cache only serves words repeated
-    # inside the batch, as in a real stream, and never the previous repetition's.
+    # keeps a word cache (10,000 words by default); it is measured with it ("warm": the same tokenizer for every
+    # repetition, so from the second on it may serve the words of the previous one) and without it (cacheCapacity
+    # 0). The ratio takes the engine's faster way and both sides' best repetition (CPU seconds).
     same_all = True
     rng = np.random.default_rng(20260101)
     for length in [int(v) for v in args.chunk_lengths.split(",")]:
@@ -248,25 +248,25 @@ def run_chunks(args, w, one, hf_js, results, rows):
                              w(f"chunks{length}_test.i32"), "-120", "120", str(args.reps), out_dir])
         entry = {"length": length, "chunks": args.chunks}
         for codec in ("native", "hf"):
-            e, _, _ = timed_run(["node", hf_js, "encode-ids", os.path.join(out_dir, f"{codec}_tokenizer.json"),
+            e, _, _ = timed_run(["node", "--expose-gc", hf_js, "encode-ids", os.path.join(out_dir, f"{codec}_tokenizer.json"),
                                  os.path.join(out_dir, f"{codec}_lines.json"), str(args.reps),
                                  os.path.join(out_dir, f"{codec}_engine_ids.i32")], one)
             mine = read_codes(os.path.join(out_dir, f"{codec}_ids.i32"))
             theirs = read_codes(os.path.join(out_dir, f"{codec}_engine_ids.i32"))
             same = mine == theirs and e["ways_agree"]
             same_all = same_all and same
-            acttok_s = a[codec]["median_s"]
-            entry[codec] = {"acttok_chunks_per_s": args.chunks / acttok_s, "acttok_median_s": acttok_s,
-                            "engine": {k: e[k] for k in ("fresh", "warm", "off")},
-                            "ratio_fresh": e["fresh"]["median_s"] / acttok_s,
-                            "ratio_warm": e["warm"]["median_s"] / acttok_s,
-                            "ratio_cache_off": e["off"]["median_s"] / acttok_s, "identical_output": same,
+            acttok_s = a[codec]["best_s"]
+            engine_s = min(e["warm"]["best_s"], e["off"]["best_s"])
+            entry[codec] = {"acttok_chunks_per_s": args.chunks / acttok_s, "acttok": a[codec],
+                            "engine": {k: e[k] for k in ("warm", "off")}, "ratio": engine_s / acttok_s,
+                            "ratio_warm": e["warm"]["best_s"] / acttok_s,
+                            "ratio_cache_off": e["off"]["best_s"] / acttok_s, "identical_output": same,
                             "tokens": sum(len(c) for c in mine)}
             q = entry[codec]
             rows.append((f"BPE encode {length}, {codec}", f"{q['acttok_chunks_per_s']:,.0f} chunks/s",
-                         f"{args.chunks / e['fresh']['median_s']:,.0f} chunks/s (HF)", q["ratio_fresh"], ">= 10x",
-                         q["ratio_fresh"] >= 10,
-                         f"cache warm {q['ratio_warm']:.1f}x, off {q['ratio_cache_off']:.1f}x; identical: {same}"))
+                         f"{args.chunks / engine_s:,.0f} chunks/s (HF)", q["ratio"], ">= 10x", q["ratio"] >= 10,
+                         f"engine cache warm {q['ratio_warm']:.1f}x, off {q['ratio_cache_off']:.1f}x; "
+                         f"identical: {same}"))
         results[f"bpe_chunks_{length}"] = entry
     return same_all
 

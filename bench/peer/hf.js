@@ -9,13 +9,13 @@
 // word. Encoding uses encodeBatch; run it with TOKENIZERS_PARALLELISM=false and RAYON_NUM_THREADS=1 for one thread.
 // pieces.i32: per sequence its token count, then each token's length in symbols (characters).
 //
-//   node hf.js encode-ids <tokenizer.json> <lines.json> <reps> <ids.i32>
-//       encodeBatch of the JSON array of strings, three ways, each `reps` times: "fresh" (a new tokenizer per
-//       repetition, so the engine's word cache starts empty every time and only hits words repeated within the
-//       batch), "warm" (one tokenizer: from the second repetition on, the cache holds the words it saw, up to its
-//       capacity), "off" (the same model built with cacheCapacity 0: every word is merged). Prints per way
-//       {"first_s", "best_s", "median_s"} (CPU s) and whether the three outputs agree; ids.i32: per string its
-//       token count, then the ids.
+//   node --expose-gc hf.js encode-ids <tokenizer.json> <lines.json> <reps> <ids.i32>
+//       encodeBatch of the JSON array of strings, two ways, each `reps` times after a garbage collection (outside
+//       the timed region, so one repetition's garbage is not collected in the next one's time): "warm" (the
+//       tokenizer as loaded, word cache on: from the second repetition on, it holds the words it saw, up to its
+//       capacity, if the engine caches words that long) and "off" (the same model built with cacheCapacity 0:
+//       every word is merged). Prints per way {"first_s", "best_s", "median_s"} (CPU s) and whether the two
+//       outputs agree; ids.i32: per string its token count, then the ids.
 'use strict';
 const fs = require('fs');
 const tk = require('tokenizers');
@@ -68,11 +68,13 @@ async function main() {
       t.setModel(tk.BPE.init(saved.vocab, merges, { cacheCapacity: 0 }));
       return t;
     };
-    const run = async (make, fresh) => {
+    const run = async (make) => {
       const times = [];
-      let t = make(), encodings = null;
+      const t = make();
+      let encodings = null;
       for (let r = 0; r < Number(reps); ++r) {
-        if (fresh && r > 0) t = make();  // outside the timed region
+        encodings = null;
+        if (global.gc) global.gc();
         const c0 = cpu();
         encodings = await t.encodeBatch(lines, { addSpecialTokens: false });
         times.push(cpu() - c0);
@@ -82,14 +84,10 @@ async function main() {
       return { first_s, best_s: times[0], median_s: times[Math.floor(times.length / 2)],
                ids: encodings.map((e) => e.getIds()) };
     };
-    const result = {
-      fresh: await run(() => tk.Tokenizer.fromFile(model), true),
-      warm: await run(() => tk.Tokenizer.fromFile(model), false),
-      off: await run(uncached, false),
-    };
+    const result = { warm: await run(() => tk.Tokenizer.fromFile(model)), off: await run(uncached) };
     const same = (a, b) => a.length === b.length && a.every((x, i) => x.length === b[i].length &&
                                                                 x.every((v, k) => v === b[i][k]));
-    const agree = same(result.fresh.ids, result.off.ids) && same(result.warm.ids, result.off.ids);
+    const agree = same(result.warm.ids, result.off.ids);
     const flat = [];
     for (const ids of result.off.ids) flat.push(ids.length, ...ids);
     fs.writeFileSync(out, Buffer.from(new Int32Array(flat).buffer));

@@ -388,3 +388,25 @@ TEST_CASE("bpe engine: one thread's scratch serves models of different sizes in 
     }
   }
 }
+
+TEST_CASE("bpe engine: the threaded scan of long position lists gives the serial trainer's merges") {
+  // 1.4M symbols over 3 values: the first merges' lists hold over 2^17 positions, the threshold of the threaded
+  // scan, so threads = 2 and 3 take it while threads = 1 scans serially.
+  std::mt19937 rng(31337);
+  std::uniform_int_distribution<token_id> step(-1, 1);
+  std::vector<bpe_word> words(2000);
+  for (auto& w : words) {
+    token_id x = 1;
+    for (int i = 0; i < 700; ++i) w.symbols.push_back(x = std::clamp(x + step(rng), 0, 2));
+    w.count = 1;
+  }
+  bpe_train_options o{3 + 60};
+  o.min_frequency = 0;
+  o.threads = 1;
+  const auto serial = acttok::detail::train_bpe(words, 3, o);
+  CHECK(serial.merges().size() == 60);
+  for (unsigned t : {2U, 3U}) {
+    o.threads = t;
+    CHECK(acttok::detail::train_bpe(words, 3, o) == serial);
+  }
+}

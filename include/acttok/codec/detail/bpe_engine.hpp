@@ -21,6 +21,10 @@
 #include "acttok/core/error.hpp"
 #include "acttok/core/types.hpp"
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 namespace acttok::detail {
 
 /// One merge rule: the adjacent pair (left, right) becomes `result`. Its rank is its position in the merge list.
@@ -54,6 +58,50 @@ inline void prefetch(const void* p) noexcept {
   (void)p;
 #endif
 }
+
+/// Advises the 2 MiB-aligned part of [p, p + bytes) as transparent huge pages (Linux; elsewhere a no-op). The
+/// trainer reads its node array and pair tables at random over hundreds of MB: with 4 KiB pages nearly every such
+/// read misses the TLB, and faulting the memory in costs one fault per 4 KiB instead of one per 2 MiB.
+inline void advise_huge_pages([[maybe_unused]] void* p, [[maybe_unused]] std::size_t bytes) noexcept {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t huge = std::uintptr_t{1} << 21;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(p) + huge - 1) & ~(huge - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(huge - 1);
+  if (end > begin) (void)::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#endif
+}
+
+/// Allocator of the trainer's large arrays: blocks of 2 MiB or more are 2 MiB aligned and advised as huge pages.
+template <class T>
+struct bpe_big_allocator {
+  using value_type = T;
+  static constexpr std::size_t huge = std::size_t{1} << 21;
+  bpe_big_allocator() = default;
+  template <class U>
+  bpe_big_allocator(const bpe_big_allocator<U>&) noexcept {}  // NOLINT: allocators convert implicitly
+  [[nodiscard]] T* allocate(std::size_t n) {
+    if (n > std::numeric_limits<std::size_t>::max() / sizeof(T) - huge) throw std::bad_array_new_length();
+    const std::size_t bytes = n * sizeof(T);
+    if (bytes < huge) return std::allocator<T>{}.allocate(n);
+    const std::size_t rounded = (bytes + huge - 1) & ~(huge - 1);
+    void* p = std::aligned_alloc(huge, rounded);
+    if (p == nullptr) throw std::bad_alloc();
+    advise_huge_pages(p, rounded);
+    return static_cast<T*>(p);
+  }
+  void deallocate(T* p, std::size_t n) noexcept {
+    if (n * sizeof(T) < huge)
+      std::allocator<T>{}.deallocate(p, n);
+    else
+      std::free(p);
+  }
+  template <class U>
+  friend bool operator==(const bpe_big_allocator&, const bpe_big_allocator<U>&) noexcept {
+    return true;
+  }
+};
+template <class T>
+using bpe_big_vector = std::vector<T, bpe_big_allocator<T>>;
 
 /// Key of the ordered pair (left, right): left in the high half, so key order is (left, right) order.
 [[nodiscard]] constexpr std::uint64_t bpe_pair_key(token_id left, token_id right) noexcept {
@@ -804,13 +852,16 @@ class bpe_pos_list {
 
   [[nodiscard]] bool on_heap() const noexcept { return size_ > inline_cap; }
   static std::uint32_t* allocate(std::uint32_t* old, std::uint32_t cap) {
+    const std::uint32_t old_cap = old != nullptr ? old[0] : 0;
     void* fresh = std::realloc(old, (std::size_t{cap} + 1) * sizeof(std::uint32_t));
     if (fresh == nullptr) {
-      if (old != nullptr && cap < old[0]) return old;  // a failed shrink keeps the old block
+      if (old != nullptr && cap < old_cap) return old;  // a failed shrink keeps the old block
       throw std::bad_alloc();
     }
     auto* block = static_cast<std::uint32_t*>(fresh);
     block[0] = cap;
+    // the lists of frequent pairs hold millions of positions (malloc maps such blocks on their own)
+    if (cap >= (std::uint32_t{1} << 20) && old_cap < cap) advise_huge_pages(block, (std::size_t{cap} + 1) * 4);
     return block;
   }
 
@@ -1002,6 +1053,8 @@ class bpe_trainer {
   bpe_trainer(std::span<const bpe_word> words, std::vector<bpe_word>* owned, std::int32_t alphabet_size,
               const bpe_train_options& options)
       : alphabet_size_(alphabet_size), options_(options), vocab_(alphabet_size) {
+    scan_threads_ = options_.threads != 0 ? options_.threads : std::thread::hardware_concurrency();
+    scan_threads_ = std::clamp(scan_threads_, 1U, 8U);
     load_words(words, owned);
     count_pairs();
   }
@@ -1286,17 +1339,25 @@ class bpe_trainer {
     // cover them), drop the stale ones.
     bpe_pos_list& where = pairs_[p].where;
     hits_.clear();
+    // at most one hit per listed position: one exact allocation instead of doublings that overshoot (the first
+    // merges have the longest lists, so this happens a few times)
+    if (hits_.capacity() < where.size()) hits_.reserve(where.size());
     std::uint32_t keep = 0;
     std::uint32_t* list = where.data();
-    for (std::uint32_t k = 0, n = where.size(); k < n; ++k) {
-      if (k + lookahead < n) prefetch(&nodes_[list[k + lookahead]]);
-      const std::uint32_t g = list[k];
-      if (!is_pair_at(g, l, r)) continue;
-      const std::uint32_t w = word_of(g);
-      if (word_mark_[w] == stamp_)
-        hits_.push_back({g, w});
-      else
-        list[keep++] = g;
+    const std::uint32_t n = where.size();
+    if (n >= parallel_scan && scan_threads_ > 1) {
+      keep = scan_parallel(list, n, l, r);
+    } else {
+      for (std::uint32_t k = 0; k < n; ++k) {
+        if (k + lookahead < n) prefetch(&nodes_[list[k + lookahead]]);
+        const std::uint32_t g = list[k];
+        if (!is_pair_at(g, l, r)) continue;
+        const std::uint32_t w = word_of(g);
+        if (word_mark_[w] == stamp_)
+          hits_.push_back({g, w});
+        else
+          list[keep++] = g;
+      }
     }
     where.truncate(keep);
     // Left to right within each word, as HF's scan; positions never move, so position order is that order.
@@ -1328,6 +1389,44 @@ class bpe_trainer {
       free_buffers_.push_back(ps.buffer);
     }
     pending_.clear();
+  }
+
+  /// The scan of a long list (the first merges of frequent pairs: millions of positions) on scan_threads_ threads:
+  /// each filters a contiguous part in place and collects its hits; the parts are then joined in list order, so
+  /// hits_ and the kept positions come out exactly as from the serial loop. Reads only the nodes, word tables and
+  /// marks, which no thread writes. Returns the number of kept positions, moved to the front of `list`.
+  std::uint32_t scan_parallel(std::uint32_t* list, std::uint32_t n, token_id l, token_id r) {
+    const unsigned t_count = scan_threads_;
+    std::vector<std::uint32_t> begin(t_count + 1), kept(t_count), found(t_count);
+    for (unsigned t = 0; t <= t_count; ++t) begin[t] = static_cast<std::uint32_t>(std::uint64_t{n} * t / t_count);
+    // each part's hits go to the same range of hits_ as its positions in the list (at most one hit per position),
+    // then move left behind the previous part's: no second buffer
+    hits_.resize(n);
+    auto* const hits = hits_.data();
+    run_threads(t_count, [&](unsigned t) {
+      std::uint32_t keep = begin[t], hit = begin[t];
+      for (std::uint32_t k = begin[t], e = begin[t + 1]; k < e; ++k) {
+        if (k + lookahead < e) prefetch(&nodes_[list[k + lookahead]]);
+        const std::uint32_t g = list[k];
+        if (!is_pair_at(g, l, r)) continue;
+        const std::uint32_t w = word_of(g);
+        if (word_mark_[w] == stamp_)
+          hits[hit++] = {g, w};
+        else
+          list[keep++] = g;
+      }
+      kept[t] = keep - begin[t];
+      found[t] = hit - begin[t];
+    });
+    std::uint32_t keep = kept[0], hit = found[0];
+    for (unsigned t = 1; t < t_count; ++t) {
+      std::copy(list + begin[t], list + begin[t] + kept[t], list + keep);  // moves left: the ranges are in order
+      std::copy(hits + begin[t], hits + begin[t] + found[t], hits + hit);
+      keep += kept[t];
+      hit += found[t];
+    }
+    hits_.resize(hit);
+    return keep;
   }
 
   /// One merge of (l, r) at position g, with HF's change list: (prev, l) -1 and (prev, new) +1 before it,
@@ -1453,7 +1552,7 @@ class bpe_trainer {
   void rebuild_index(std::size_t n) {
     std::size_t cap = 16;
     while (cap < 2 * n + 2) cap *= 2;
-    std::vector<std::uint32_t>().swap(index_);
+    bpe_big_vector<std::uint32_t>().swap(index_);
     index_.assign(cap, none);
     index_shift_ = 64;
     for (std::size_t c = cap; c > 1; c >>= 1) --index_shift_;
@@ -1481,14 +1580,14 @@ class bpe_trainer {
   std::vector<std::uint32_t> word_begin_;
   std::vector<std::uint64_t> word_count_;
   static constexpr std::uint32_t block = 64;  // positions per entry of block_word_
-  std::vector<node> nodes_;
+  bpe_big_vector<node> nodes_;
   std::vector<std::uint32_t> block_word_;  // word holding position b·block (the last word past the end)
   std::vector<std::uint32_t> word_mark_;
   std::uint32_t stamp_ = 0;
   pair_store pairs_;
   // pair key -> pair id: open addressing over the ids alone (the key is in the pair state), a third of a table
   // that also stores keys; linear probing, power-of-two capacity, load at most 1/2
-  std::vector<std::uint32_t> index_;
+  bpe_big_vector<std::uint32_t> index_;
   int index_shift_ = 64;
   bpe_word_sets sets_;
   bpe_merge_queue queue_;
@@ -1497,7 +1596,10 @@ class bpe_trainer {
   int pending_shift_ = 64;
   std::vector<std::vector<std::uint8_t>> buffers_;  // byte buffers of pending sets, reused across steps
   std::vector<std::uint32_t> free_buffers_;
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> hits_;  // (position, word) of the merges of one step
+  // below this many listed positions a merge's scan is not worth starting threads for (~100 us per step)
+  static constexpr std::uint32_t parallel_scan = std::uint32_t{1} << 17;
+  unsigned scan_threads_ = 1;
+  bpe_big_vector<std::pair<std::uint32_t, std::uint32_t>> hits_;  // (position, word) of the merges of one step
 };
 
 /// Picks the node layout (narrow when every id and word length fits) and runs the trainer.

@@ -416,44 +416,73 @@ class dct_window_counter {
   /// @param episode  N×D normalized episode
   /// @param rows     rows to prepare, ≥ N (the last start plus the longest window); rows ≥ N repeat row N − 1
   /// @param scale    γ of the scale_round quantizer
-  dct_window_counter(const Eigen::Ref<const matrix_d>& episode, index rows, double scale)
-      : d_(episode.cols()), rows_(std::max(rows, episode.rows())), scale_(scale) {
-    const index n = episode.rows();
-    padded_.resize(rows_, d_);
-    padded_.topRows(n) = episode;
-    for (index r = n; r < rows_; ++r) padded_.row(r) = episode.row(n - 1);
-    max_abs_ = padded_.cwiseAbs().maxCoeff();
-    // Prefix sums, one row per time so that a window's D values are adjacent: of x², (Δx)² and (Δ²x)².
-    ps_.setZero(rows_ + 1, d_);
-    p0_.setZero(rows_ + 1, d_);
-    p1_.setZero(rows_ + 1, d_);
-    p2_.setZero(rows_ + 1, d_);
+  dct_window_counter(const Eigen::Ref<const matrix_d>& episode, index rows, double scale) {
+    reset(episode, rows, scale);
+  }
+  /// An empty counter, to be reset before use (a reused counter keeps its buffers: no allocation per episode).
+  dct_window_counter() = default;
+
+  /// Prepares the counter for another episode (as the constructor).
+  void reset(const Eigen::Ref<const matrix_d>& episode, index rows, double scale) {
+    d_ = episode.cols();
+    rows_ = std::max(rows, episode.rows());
+    scale_ = scale;
+    const index n = episode.rows(), d = d_;
+    const auto cells = static_cast<std::size_t>(rows_ * d), sums = static_cast<std::size_t>((rows_ + 1) * d);
+    padded_.resize(cells);
+    for (index r = 0; r < rows_; ++r) {
+      const double* from = episode.data() + std::min(r, n - 1) * episode.outerStride();  // a row: D adjacent values
+      std::copy(from, from + d, padded_.data() + r * d);
+    }
+    // Prefix sums, one row per time so that a window's D values are adjacent: of x, x², (Δx)² and (Δ²x)²; and
+    // Σ|x| and max|x| per dimension (kept in margin_'s last two rows until the end).
+    for (auto* v : {&ps_, &p0_, &p1_, &p2_}) v->resize(sums);
+    margin_.assign(static_cast<std::size_t>(5 * d), 0.0);
+    double* const abs_sum = margin_.data() + 3 * d;
+    double* const abs_max = margin_.data() + 4 * d;
+    for (index c = 0; c < d; ++c) ps_[static_cast<std::size_t>(c)] = p0_[static_cast<std::size_t>(c)] =
+        p1_[static_cast<std::size_t>(c)] = p2_[static_cast<std::size_t>(c)] = 0.0;
     for (index i = 0; i < rows_; ++i) {
-      const double* x0 = padded_.data() + i * d_;
-      const double* x1 = i + 1 < rows_ ? x0 + d_ : x0;  // past the end: differences 0
-      const double* x2 = i + 2 < rows_ ? x0 + 2 * d_ : x1;
-      for (index c = 0; c < d_; ++c) {
+      const double* __restrict x0 = padded_.data() + i * d;
+      const double* __restrict x1 = i + 1 < rows_ ? x0 + d : x0;  // past the end: differences 0
+      const double* __restrict x2 = i + 2 < rows_ ? x0 + 2 * d : x1;
+      const double second = i + 2 < rows_ ? 1.0 : 0.0;
+      const auto at = static_cast<std::size_t>(i * d);
+      const double* __restrict s0 = ps_.data() + at;
+      const double* __restrict q0 = p0_.data() + at;
+      const double* __restrict a0 = p1_.data() + at;
+      const double* __restrict b0 = p2_.data() + at;
+      double* __restrict s1 = ps_.data() + at + static_cast<std::size_t>(d);
+      double* __restrict q1 = p0_.data() + at + static_cast<std::size_t>(d);
+      double* __restrict a1 = p1_.data() + at + static_cast<std::size_t>(d);
+      double* __restrict b1 = p2_.data() + at + static_cast<std::size_t>(d);
+      for (index c = 0; c < d; ++c) {
         const double x = x0[c];
         const double d1 = x1[c] - x;
-        const double d2 = i + 2 < rows_ ? x2[c] - 2.0 * x1[c] + x : 0.0;
-        ps_(i + 1, c) = ps_(i, c) + x;
-        p0_(i + 1, c) = p0_(i, c) + x * x;
-        p1_(i + 1, c) = p1_(i, c) + d1 * d1;
-        p2_(i + 1, c) = p2_(i, c) + d2 * d2;
+        const double d2 = (x2[c] - 2.0 * x1[c] + x) * second;
+        s1[c] = s0[c] + x;
+        q1[c] = q0[c] + x * x;
+        a1[c] = a0[c] + d1 * d1;
+        b1[c] = b0[c] + d2 * d2;
+        abs_sum[c] += std::abs(x);
+        abs_max[c] = abs_max[c] < std::abs(x) ? std::abs(x) : abs_max[c];
       }
     }
+    max_abs_ = 0;
+    for (index c = 0; c < d; ++c) max_abs_ = std::max(max_abs_, abs_max[c]);
     // Rounding of a window's energy: the prefix sums' (≤ rows·u·their total, twice for a difference) plus each
-    // difference term's (≤ 64·u·max|x|² per term, added per window length as length_info::term).
+    // difference term's (≤ 64·u·max|x|² per term, added per window length as length_info::term); and of Σx.
     const double f = 8.0 * static_cast<double>(rows_ + 4) * unit_roundoff;
-    margin_.resize(4, d_);
-    for (index c = 0; c < d_; ++c) {
-      margin_(3, c) = f * padded_.col(c).cwiseAbs().sum();  // of a window's Σx
-      margin_(0, c) = f * p0_(rows_, c);
-      margin_(1, c) = f * p1_(rows_, c);
-      margin_(2, c) = f * p2_(rows_, c);
+    const std::size_t last = static_cast<std::size_t>(rows_ * d);
+    for (index c = 0; c < d; ++c) {
+      const auto cs = static_cast<std::size_t>(c);
+      margin_[cs] = f * p0_[last + cs];
+      margin_[static_cast<std::size_t>(d) + cs] = f * p1_[last + cs];
+      margin_[static_cast<std::size_t>(2 * d) + cs] = f * p2_[last + cs];
+      abs_sum[c] *= f;
     }
-    lengths_.resize(static_cast<std::size_t>(rows_ + 1));
-    const auto ds = static_cast<std::size_t>(d_);
+    lengths_.assign(static_cast<std::size_t>(rows_ + 1), length_info{});
+    const auto ds = static_cast<std::size_t>(d);
     e0_.resize(ds);
     e1_.resize(ds);
     e2_.resize(ds);
@@ -498,12 +527,12 @@ class dct_window_counter {
       const auto cs = static_cast<std::size_t>(c);
       // Σx² − (Σx)²/h from above: Σx² rounded up, |Σx| rounded down by its margin and the subtraction's rounding.
       const double sum = sb[c] - sa[c];
-      const double low = std::max(std::abs(sum) * (1.0 - 2.0 * u) - 2.0 * margin_(3, c), 0.0);
-      const double sq = std::max(qb[c] - qa[c], 0.0) + margin_(0, c) + g.term;
+      const double low = std::max(std::abs(sum) * (1.0 - 2.0 * u) - 2.0 * margin(3, c), 0.0);
+      const double sq = std::max(qb[c] - qa[c], 0.0) + margin(0, c) + g.term;
       e0_[cs] = std::max(sq - low * low / hd * (1.0 - 4.0 * u), 0.0) * (1.0 + 2.0 * u) * iw;
       const double first = x[d + c] - x[c];
-      e1_[cs] = (std::max(b1[c] - a1[c], 0.0) + margin_(1, c) + g.term) * iw;
-      e2_[cs] = (3.0 * first * first * (1.0 + 4.0 * u) + grow * (std::max(b2[c] - a2[c], 0.0) + margin_(2, c) + g.term)) * iw;
+      e1_[cs] = (std::max(b1[c] - a1[c], 0.0) + margin(1, c) + g.term) * iw;
+      e2_[cs] = (3.0 * first * first * (1.0 + 4.0 * u) + grow * (std::max(b2[c] - a2[c], 0.0) + margin(2, c) + g.term)) * iw;
       bound_[cs] = 0;
     }
     // Rows above the mean, one j at a time (NaN energies, when τ is 0, make every j possible: the cap h − 1).
@@ -669,7 +698,7 @@ class dct_window_counter {
       }
       const double* q_a = p0_.data() + t * d;
       const double* q_b = p0_.data() + (t + h) * d;
-      for (index c = 0; c < d; ++c) r0[b * d + c] = std::max(q_b[c] - q_a[c], 0.0) + margin_(0, c) + term;
+      for (index c = 0; c < d; ++c) r0[b * d + c] = std::max(q_b[c] - q_a[c], 0.0) + margin(0, c) + term;
       if (h >= 2) {
         const double* a1 = p1_.data() + t * d;
         const double* b1 = p1_.data() + (t + h - 1) * d;
@@ -679,8 +708,8 @@ class dct_window_counter {
         const double* xe = x + (t + h - 2) * d;
         for (index c = 0; c < d; ++c) {
           const double first = xf[d + c] - xf[c], end = xe[d + c] - xe[c];
-          r1[b * d + c] = std::max(b1[c] - a1[c], 0.0) + margin_(1, c) + term;
-          r2[b * d + c] = (first * first + end * end) * grow + std::max(b2[c] - a2[c], 0.0) + margin_(2, c) + term;
+          r1[b * d + c] = std::max(b1[c] - a1[c], 0.0) + margin(1, c) + term;
+          r2[b * d + c] = (first * first + end * end) * grow + std::max(b2[c] - a2[c], 0.0) + margin(2, c) + term;
         }
       } else {
         for (index c = 0; c < d; ++c) r1[b * d + c] = r2[b * d + c] = 0.0;  // no row beyond the mean
@@ -788,13 +817,17 @@ class dct_window_counter {
       for (index c = 0; c < d; ++c) (*v)[static_cast<std::size_t>(to + c)] = (*v)[static_cast<std::size_t>(from + c)];
   }
 
-  index d_;
-  index rows_;
-  double scale_;
+  index d_ = 0;
+  index rows_ = 0;
+  double scale_ = 1.0;
   double max_abs_ = 0;
-  matrix_d padded_;             // rows_×D, rows past the episode repeat its last action
-  matrix_d ps_, p0_, p1_, p2_;  // (rows_ + 1)×D prefix sums of x, x², (Δx)², (Δ²x)²
-  matrix_d margin_;             // 4×D absolute margins of the three energies and of Σx
+  std::vector<double> padded_;             // rows_×D, row-major; rows past the episode repeat its last action
+  std::vector<double> ps_, p0_, p1_, p2_;  // (rows_ + 1)×D prefix sums of x, x², (Δx)², (Δ²x)²
+  std::vector<double> margin_;             // 4×D absolute margins of the three energies and of Σx
+
+  [[nodiscard]] double margin(index which, index c) const noexcept {
+    return margin_[static_cast<std::size_t>(which * d_ + c)];
+  }
   std::vector<length_info> lengths_;  // by window length, built on first use
   std::vector<double> e0_, e1_, e2_;  // upper_bound's per-dimension scratch
   std::vector<std::int32_t> bound_;
@@ -821,11 +854,17 @@ template <class F>
   const auto starts = k.starts(episode.rows());
   const double target = *k.target();
   const index longest = k.max_length();
-  dct_window_counter counter(episode, starts.back() + longest, measure.quantizer().scale());
+  // The counter and the scratch live on in the thread, so that short episodes do not pay for allocations.
+  thread_local dct_window_counter counter;
+  counter.reset(episode, starts.back() + longest, measure.quantizer().scale());
   const std::size_t n = starts.size();
   std::vector<window> out(n);
-  std::vector<index> prev_lo(n, 0), prev_hi(n, 0);  // bracket of count(H − 1) for the length H a start tries next
-  std::vector<std::vector<index>> bucket(static_cast<std::size_t>(longest + 1));  // by next length, start positions
+  thread_local std::vector<index> prev_lo, prev_hi;  // bracket of count(H − 1) for the length H a start tries next
+  prev_lo.assign(n, 0);
+  prev_hi.assign(n, 0);
+  thread_local std::vector<std::vector<index>> bucket;  // by next length, start positions
+  if (bucket.size() < static_cast<std::size_t>(longest + 1)) bucket.resize(static_cast<std::size_t>(longest + 1));
+  for (auto& b : bucket) b.clear();
   index skip = 0;  // every length ≤ skip provably stays below C (0: none)
   for (std::size_t i = 0; i < n; ++i) {
     const index t = starts[i];
@@ -858,8 +897,8 @@ template <class F>
 
   // Counted together: as many starts as fill about 256 lanes (the scratch then stays in the L2 cache).
   const index batch = std::max<index>(1, 256 / counter.dims());
-  std::vector<index> ts;
-  std::vector<dct_window_counter::batch_count> counts;
+  thread_local std::vector<index> ts;
+  thread_local std::vector<dct_window_counter::batch_count> counts;
   for (index h = 1; h <= longest; ++h) {
     const std::vector<index>& here = bucket[static_cast<std::size_t>(h)];
     for (std::size_t first = 0; first < here.size(); first += static_cast<std::size_t>(batch)) {
@@ -915,7 +954,8 @@ void complexity_targeted_chunker::fit(const dataset<double>& normalized, const F
       const fixed_chunker calibration(initial_length_, 1);
       for (const auto& episode : normalized) {
         const auto ws = calibration.windows(episode.rows());
-        detail::dct_window_counter counter(episode, ws.back().start + initial_length_, measure.quantizer().scale());
+        thread_local detail::dct_window_counter counter;
+        counter.reset(episode, ws.back().start + initial_length_, measure.quantizer().scale());
         // Every window has the initial length: counted together, exactly (target 0: none is "below").
         std::vector<index> ts;
         for (const window w : ws) ts.push_back(w.start);

@@ -249,6 +249,211 @@ TEST_CASE("fast windows: identical on every DCT instruction set, and at rounding
   CHECK(c[0].unsure);  // γ·X_0 = 0.5 up to rounding: undecidable here
 }
 
+// A tokenizer whose measure (dct2 + scale_round with this γ) the fast path recognises; nothing needs fitting.
+test_tokenizer measuring(double scale) {
+  return test_tokenizer(quantile_normalizer{}, complexity_targeted_chunker{}, dct2{}, scale_round{scale},
+                        test::offset_codec{});
+}
+
+complexity_targeted_chunker chunker_for(double target, index initial, index max_length, index stride,
+                                        chunk_starts rule) {
+  complexity_targeted_chunker::options o;
+  o.initial_length = initial;
+  o.max_length = max_length;
+  o.stride = stride;
+  o.starts = rule;
+  o.target = target;
+  return complexity_targeted_chunker(o);
+}
+
+// The fast windows of `e` equal the literal algorithm's; returns the literal ones.
+std::vector<window> same_as_naive(const complexity_targeted_chunker& k, const matrix_d& e, const test_tokenizer& tok) {
+  const auto naive = detail::naive_targeted_windows(k, e, [&](const matrix_d& c) { return tok.complexity(c); });
+  CHECK(k.windows(e, tok.measure()) == naive);
+  return naive;
+}
+
+// Episodes built to sit on the bounds' and the quantizer's edges (γ = 10 unless noted in the name).
+std::vector<std::pair<std::string, matrix_d>> adversarial_episodes() {
+  std::vector<std::pair<std::string, matrix_d>> out;
+  out.emplace_back("zeros", matrix_d::Zero(12, 2));
+  out.emplace_back("constant", matrix_d::Constant(15, 3, 0.37));
+  // The mean coefficient of an h-row constant window is √h·x: γ·√h·x = 0.5 (the round-half-even tie, a zero
+  // symbol) for h = 1, 4, 9, 16, 25, just above and just below it for the other columns.
+  for (const double rel : {1.0, 1.0 + 1e-15, 1.0 - 1e-15, 1.0 + 1e-9, 1.0 - 1e-9, 1.0 + 1e-6}) {
+    matrix_d e(30, 5);
+    const double hs[] = {1, 4, 9, 16, 25};
+    for (index c = 0; c < 5; ++c) e.col(c).setConstant(rel * 0.05 / std::sqrt(hs[c]));
+    out.emplace_back("mean at the tie x" + std::to_string(rel), e);
+  }
+  // One higher-frequency coefficient at exactly ±0.5/γ (basis row k of length 8, scaled), then a quiet tail.
+  for (const index k : {index{1}, index{3}, index{7}}) {
+    const auto& b = dct2::basis<double>(8);
+    matrix_d e = matrix_d::Constant(20, 2, 0.0);
+    for (index n = 0; n < 8; ++n) {
+      e(n, 0) = 0.05 * b(k, n);
+      e(n, 1) = -0.05 * (1.0 + 1e-13) * b(k, n);
+    }
+    out.emplace_back("basis row " + std::to_string(k) + " at the tie", e);
+  }
+  // Symbols at half-integers: γx = ±1.5, ±2.5 (ties that round to even, non-zero) for one-row windows.
+  matrix_d half(16, 2);
+  for (index r = 0; r < 16; ++r) {
+    half(r, 0) = (r % 2 == 0 ? 0.15 : -0.25);
+    half(r, 1) = 0.05 * static_cast<double>(r % 3);
+  }
+  out.emplace_back("half-integers", half);
+  // A tiny variance around a constant: Σ_{k≥1} X_k² = h·var near τ² = (0.5/γ)², so the energy bound is tight.
+  for (const double delta : {0.05 / std::sqrt(2.0), 0.05 / std::sqrt(2.0) * (1 + 1e-12), 0.0354, 0.0353}) {
+    matrix_d e(24, 1);
+    for (index r = 0; r < 24; ++r) e(r, 0) = 0.3 + (r % 2 == 0 ? delta : -delta);
+    out.emplace_back("alternating around a constant", e);
+  }
+  // Huge values: x² overflows to infinity in the energies (1e160), or nearly so (1e150); 1e300 itself.
+  matrix_d huge(18, 3);
+  for (index r = 0; r < 18; ++r) {
+    huge(r, 0) = r % 5 == 0 ? 1e160 : 0.1;
+    huge(r, 1) = r < 9 ? -1e150 : 1e150;
+    huge(r, 2) = r == 7 ? 1e300 : 0.0;
+  }
+  out.emplace_back("huge", huge);
+  // Subnormal values: every symbol is zero, nothing reaches C, except one ordinary step.
+  matrix_d tiny(14, 2);
+  for (index r = 0; r < 14; ++r) {
+    tiny(r, 0) = r % 2 == 0 ? 4.9e-324 : -1e-310;
+    tiny(r, 1) = r < 10 ? 1e-310 : 0.8;
+  }
+  out.emplace_back("subnormal", tiny);
+  out.emplace_back("one step", matrix_d::Constant(1, 1, 0.9));
+  matrix_d two(2, 1);
+  two << -0.4, 0.6;
+  out.emplace_back("two steps", two);
+  return out;
+}
+
+TEST_CASE("fast windows equal the literal algorithm on adversarial episodes, every rule, bound and scale") {
+  std::size_t capped = 0, windows = 0;
+  for (const double scale : {10.0, 1.0, 1000.0}) {
+    const auto tok = measuring(scale);
+    for (const auto& [name, e] : adversarial_episodes()) {
+      CAPTURE(name);
+      CAPTURE(scale);
+      const auto d = static_cast<double>(e.cols());
+      for (const double target : {0.5, 1.0, 1.5, d, d + 0.5, 2.0 * d, 3.0 * d + 1.0}) {
+        for (const index initial : {index{1}, index{2}, index{5}}) {
+          for (const index max_length : {initial, 3 * initial + 1}) {
+            for (const auto rule : {chunk_starts::valid, chunk_starts::every_step}) {
+              for (const index stride : {index{1}, index{2}}) {
+                CAPTURE(target);
+                CAPTURE(initial);
+                CAPTURE(max_length);
+                const auto k = chunker_for(target, initial, max_length, stride, rule);
+                for (const window w : same_as_naive(k, e, tok)) {
+                  ++windows;
+                  if (w.length == max_length) ++capped;
+                }
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+  // The cases reach both ends: windows capped at max_length (C out of reach) and windows that stop before it.
+  CHECK(capped > 0);
+  CHECK(capped < windows);
+}
+
+TEST_CASE("the tie data sits where the fast path cannot decide: the measure decides") {
+  // γ·X_0 of the 4-row window of 0.025 is 0.5 to rounding: count_batch must report it unsure, not guess.
+  const matrix_d e = matrix_d::Constant(8, 1, 0.05 / 2.0);
+  detail::dct_window_counter counter(e, 12, 10.0);
+  std::vector<detail::dct_window_counter::batch_count> c(1);
+  const index start[] = {0};
+  counter.count_batch(4, start, 0.0, c);
+  CHECK(c[0].unsure);
+  // And a constant far from any tie is decided (one non-zero symbol, the mean).
+  detail::dct_window_counter clear(matrix_d::Constant(8, 1, 0.3), 12, 10.0);
+  clear.count_batch(4, start, 0.0, c);
+  CHECK_FALSE(c[0].unsure);
+  CHECK(c[0].lo == 1);
+  CHECK(c[0].hi == 1);
+}
+
+TEST_CASE("D = 1 and H = 1: a one-row window reaching C keeps its row (the tie prefers no empty chunk)") {
+  const auto tok = measuring(10.0);
+  matrix_d e(6, 1);
+  e << 0.3, 0.0, -0.7, 0.04, 0.06, 0.0;
+  // Only one length allowed: every window has it.
+  for (const window w : same_as_naive(chunker_for(1.0, 1, 1, 1, chunk_starts::every_step), e, tok)) CHECK(w.length == 1);
+  // C = 1: a non-zero first row reaches C at H = 1 with |1 − 1| < |0 − 1|: H = 1.
+  const auto w = same_as_naive(chunker_for(1.0, 1, 4, 1, chunk_starts::every_step), e, tok);
+  REQUIRE(w.size() == 6);
+  CHECK(w[0].length == 1);
+  CHECK(w[2].length == 1);
+  // C = 0.5: the tie |1 − 0.5| = |0 − 0.5| prefers H − 1 = 0, so H = 1 is kept.
+  CHECK(same_as_naive(chunker_for(0.5, 1, 4, 1, chunk_starts::every_step), e, tok)[0].length == 1);
+}
+
+TEST_CASE("upper_bound covers the measure's count of every shorter window, and stops at its limit") {
+  const auto tok = measuring(10.0);
+  auto episodes = random_episodes(17u, 4, 3);
+  for (const auto& [name, e] : adversarial_episodes()) episodes.push_back(e);
+  std::size_t tight = 0;
+  for (const auto& e : episodes) {
+    const index n = e.rows();
+    detail::dct_window_counter counter(e, n + 40, 10.0);
+    for (index t = 0; t < n; t += 3) {
+      index longest_count = 0;  // max count over h' ≤ h
+      for (index h = 1; h <= 40; ++h) {
+        longest_count = std::max(longest_count, tok.complexity(counter.view(t, h)));
+        const index bound = counter.upper_bound(t, h);
+        CAPTURE(t);
+        CAPTURE(h);
+        CHECK(bound >= longest_count);
+        CHECK(bound <= h * e.cols());
+        if (bound < h * e.cols()) ++tight;
+        // With a limit the search may stop early, but never below the limit unless it is the bound itself.
+        const index limit = std::max<index>(1, bound / 2);
+        const index stopped = counter.upper_bound(t, h, limit);
+        CHECK((stopped == bound || stopped >= limit));
+      }
+    }
+  }
+  CHECK(tight > 0);  // the bound is not just the trivial h·D
+}
+
+TEST_CASE("fast windows equal the literal algorithm on random options, integer targets (ties) and scales") {
+  std::mt19937 rng(2024);
+  std::uniform_int_distribution<index> dims(1, 5), len(1, 60), initial(1, 12), extra(0, 20), stride(1, 3);
+  std::uniform_int_distribution<int> kind(0, 3), scale_pick(0, 2);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (int trial = 0; trial < 150; ++trial) {
+    const index d = dims(rng);
+    matrix_d e(len(rng), d);
+    for (index c = 0; c < d; ++c) {
+      double x = 0.2 * noise(rng);
+      const int how = kind(rng);
+      for (index r = 0; r < e.rows(); ++r) {
+        if (how == 0) x += 0.02 * noise(rng);                      // slow drift
+        else if (how == 1) x = (r / 7) % 2 == 0 ? 0.4 : -0.3;      // steps
+        else if (how == 2) x += r % 11 == 0 ? 0.3 * noise(rng) : 0; // constant stretches with jumps
+        else x = 0.05 * noise(rng);                                 // noise around 0
+        e(r, c) = x;
+      }
+    }
+    const double scales[] = {10.0, 3.0, 40.0};
+    const auto tok = measuring(scales[scale_pick(rng)]);
+    const index init = initial(rng);
+    // Integer targets make |count(H) − C| = |count(H − 1) − C| ties common; half-integers never tie.
+    const double target = static_cast<double>(std::uniform_int_distribution<index>(1, 3 * init * d)(rng)) +
+                          (trial % 3 == 0 ? 0.5 : 0.0);
+    const auto rule = trial % 2 == 0 ? chunk_starts::valid : chunk_starts::every_step;
+    CAPTURE(trial);
+    (void)same_as_naive(chunker_for(target, init, init + extra(rng), stride(rng), rule), e, tok);
+  }
+}
+
 TEST_CASE("save and load keep the fitted target bit for bit") {
   auto k = with_target(1.0 / 3.0, 7, 30, 2);
   const auto j = k.to_json();

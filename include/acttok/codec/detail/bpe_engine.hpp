@@ -452,6 +452,9 @@ class bpe_model {
     const auto sentinel = [n](std::uint32_t r) { return static_cast<std::uint32_t>(n) + r; };
     const auto words = static_cast<std::uint32_t>((merges_.size() + 63) / 64);
     const std::uint32_t spare_word = words;  // written by pairs without a merge, never read
+    // the bitmap words that can be non-zero: short inputs (a Hugging Face piece of a few bytes) touch one or two of
+    // a large model's hundreds
+    std::uint32_t low_word = words, high_word = 0;
     std::copy(base.begin(), base.end(), sym);
     sc.dirty = true;  // cleared on the way out; an exception in between leaves bits set for prepare to wipe
     // A pair without a merge (rank npos) makes pos a list of its own: no level, no bit, and no store shared with
@@ -464,6 +467,8 @@ class bpe_model {
       const std::uint64_t had = bits[w];
       const std::uint32_t first = merges_here && (had & bit) != 0 ? links[s].next : s;  // first insertion: empty
       bits[w] = had | bit;
+      low_word = std::min(low_word, w);  // the spare word is past every real one: never lowers it
+      high_word = std::max(high_word, merges_here ? w : 0U);
       links[pos] = {first, s};
       links[first].prev = pos;
       links[s].next = pos;
@@ -507,7 +512,7 @@ class bpe_model {
         insert(before, rank_before);
       }
     };
-    for (std::uint32_t w = 0; w < words;) {
+    for (std::uint32_t w = low_word; w <= high_word && w < words;) {
       const std::uint64_t word = bits[w];
       if (word == 0) {
         ++w;  // new levels are always above the current one, so the cursor only moves forward

@@ -390,6 +390,10 @@ class bpe_model {
       out.insert(out.end(), base.begin(), base.end());
       return;
     }
+    if (n <= 3 && path == encode_path::automatic) {
+      encode_short(base, out);  // most Hugging Face pieces
+      return;
+    }
     if (monotone_ && path == encode_path::automatic)
       encode_by_level(base, out);
     else
@@ -543,6 +547,44 @@ class bpe_model {
     bits[spare_word] = 0;
     sc.dirty = false;
     for (std::uint32_t i = 0; i != none; i = next[i]) out.push_back(sym[i]);
+  }
+
+  /// Two or three base ids (any merge list): the lowest-ranked pair first (the left one on a tie: both are then
+  /// the same pair), then the pair it leaves, as the heap would pop them.
+  void encode_short(std::span<const token_id> base, std::vector<token_id>& out) const {
+    constexpr std::uint32_t npos = bpe_pair_table::npos;
+    const auto result = [&](std::uint32_t r) { return merges_[r].result; };
+    if (base.size() == 2) {
+      const std::uint32_t r = rank(base[0], base[1]);
+      if (r == npos) {
+        out.insert(out.end(), base.begin(), base.end());
+      } else {
+        out.push_back(result(r));
+      }
+      return;
+    }
+    const std::uint32_t r0 = rank(base[0], base[1]), r1 = rank(base[1], base[2]);
+    if (r0 == npos && r1 == npos) {
+      out.insert(out.end(), base.begin(), base.end());
+    } else if (r0 <= r1) {
+      const token_id t = result(r0);
+      const std::uint32_t r = rank(t, base[2]);
+      if (r == npos) {
+        out.push_back(t);
+        out.push_back(base[2]);
+      } else {
+        out.push_back(result(r));
+      }
+    } else {
+      const token_id t = result(r1);
+      const std::uint32_t r = rank(base[0], t);
+      if (r == npos) {
+        out.push_back(base[0]);
+        out.push_back(t);
+      } else {
+        out.push_back(result(r));
+      }
+    }
   }
 
   /// The position-indexed heap (any merge list; validated ids, n >= 2).

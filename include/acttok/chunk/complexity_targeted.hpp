@@ -82,15 +82,20 @@ enum class chunk_starts {
 ///   O(max_length³·D) in the worst case) and what a decoder must accept.
 ///
 /// Speed: with the tokenizer's measure for `dct2` + `scale_round` (tokenizer::measure()), `windows` and `fit` skip
-/// the lengths whose complexity provably stays below C (an energy bound from the DCT-II's diagonalisation of the
-/// second-difference operator, monotone in H, so a few evaluations per start cover all short lengths), then grow
-/// all of an episode's starts level by level: the windows of one length are counted together, their columns side
-/// by side in one vectorized product per block of coefficient rows, each window stopping as soon as its count is
-/// provably below C or exact (detail::dct_window_counter::count_batch). A coefficient too close to a rounding
-/// boundary to decide is recounted by the measure. The windows are identical to the literal algorithm's
-/// (`detail::naive_targeted_windows`, which any other measure uses); bench_chunking measures both (2–5× on the
-/// shared data and levels against the AVX-512 DCT the literal algorithm calls; what bounds it: the counts of the
-/// lengths just below the crossing are close to C, so most of their low-frequency rows must be computed).
+/// the lengths whose complexity provably stays below C (energy bounds from the DCT-II's diagonalisation of the
+/// second-difference operator: j non-zero rows above the mean need the j lowest weights' worth of each energy;
+/// monotone in H, so a few evaluations per start cover all short lengths), then grow all of an episode's starts
+/// level by level: the windows of one length are counted together, their columns side by side in one vectorized
+/// product per block of coefficient rows, each window stopping as soon as its count is provably below C or exact
+/// (detail::dct_window_counter::count_batch). A coefficient too close to a rounding boundary to decide is
+/// recounted by the measure. Buffers live on in the thread (no allocation per episode beyond the result). The
+/// windows are identical to the literal algorithm's (`detail::naive_targeted_windows`, which any other measure
+/// uses); bench_chunking measures both: 1.8–4.2× on pusht, robosuite_panda_osc and unitree_g1 at levels 1–4,
+/// 0.7–1.3× on the 10-row, one-start episodes of bridge_octo_debug, where fixed costs per episode dominate (one
+/// run, AVX-512, load 5.9 on 2 cores; not the 10× asked for in issue 4). What bounds it: the lengths between the
+/// provable skip (about half the crossing length) and the crossing have counts within a factor 2 of C, which the
+/// energy bounds do not separate from C, so their low-frequency rows must be computed: about 30 lengths × 7 rows
+/// per start at levels 3–4, against the literal algorithm's 50 full DCTs.
 /// @see Stable-FAST (papers/stable-fast.txt) §4, Algorithm 1, Appendix D
 class complexity_targeted_chunker {
  public:

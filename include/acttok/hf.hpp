@@ -52,7 +52,7 @@ struct fast_hf_options {
 }
 
 /// Writes a fitted Hugging Face compatible FAST as a directory the Python reference and the `tokenizers` engine load.
-/// @throws invalid_input if the tokenizer is not fitted; format_error if writing fails
+/// @throws invalid_input if the tokenizer is not fitted; error if writing fails (each file is written atomically)
 inline void export_hf(const fast_hf& tok, const std::filesystem::path& dir) {
   if (!tok.fitted()) detail::raise<invalid_input>("export_hf: the tokenizer is not fitted");
   hf_fast_config config;

@@ -87,6 +87,8 @@ TEST_CASE("files: a directory with the three files is a tokenizer") {
   codec.set_min_token(-5);
   const hf_fast_config config{10.0, 1024, -5, acttok::index{10}, acttok::index{7}};
   hf::write_directory(dir, codec, config);
+  for (const auto& entry : std::filesystem::directory_iterator(dir))  // written atomically: no temporaries left
+    CHECK(entry.path().extension() != ".partial");
   const auto loaded = hf::read_directory(dir);
   CHECK(loaded.config == config);
   CHECK(loaded.codec.min_token() == -5);

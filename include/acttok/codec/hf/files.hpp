@@ -4,6 +4,7 @@
 
 #include "acttok/codec/hf_bpe.hpp"
 #include "acttok/core/error.hpp"
+#include "acttok/core/file.hpp"
 #include "acttok/core/serialize.hpp"
 #include "acttok/core/types.hpp"
 
@@ -12,7 +13,6 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -38,21 +38,6 @@ namespace hf {
 namespace detail {
 
 using ordered_json = nlohmann::ordered_json;
-
-[[nodiscard]] inline std::string read_text(const std::filesystem::path& path, std::string_view where) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) acttok::detail::raise<format_error>(where, ": cannot open '", path.string(), "'");
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  return buf.str();
-}
-
-inline void write_text(const std::filesystem::path& path, const std::string& text, std::string_view where) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) acttok::detail::raise<format_error>(where, ": cannot create '", path.string(), "'");
-  out << text;
-  if (!out) acttok::detail::raise<format_error>(where, ": writing '", path.string(), "' failed");
-}
 
 [[nodiscard]] inline json parse(std::string_view text, std::string_view where) {
   try {
@@ -197,7 +182,7 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
 /// Reads tokenizer.json. @throws format_error (see parse_tokenizer_json) or if the file cannot be read
 [[nodiscard]] inline hf_bpe read_tokenizer_json(const std::filesystem::path& path, symbol min_token = 0,
                                                 bool clean_up = false) {
-  return parse_tokenizer_json(detail::read_text(path, "read_tokenizer_json"), min_token, clean_up,
+  return parse_tokenizer_json(acttok::detail::read_file(path, "read_tokenizer_json"), min_token, clean_up,
                               path.filename().string());
 }
 
@@ -238,9 +223,9 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
   return root.dump(2) + "\n";
 }
 
-/// Writes tokenizer.json. @throws format_error if the file cannot be written
+/// Writes tokenizer.json atomically (temporary file, fsync, rename). @throws error if the file cannot be written
 inline void write_tokenizer_json(const hf_bpe& codec, const std::filesystem::path& path) {
-  detail::write_text(path, tokenizer_json_text(codec), "write_tokenizer_json");
+  acttok::detail::write_file_atomically(path, tokenizer_json_text(codec), "write_tokenizer_json");
 }
 
 /// Parses processor_config.json: scale (number > 0), vocab_size (integer >= 1), min_token (int32), time_horizon and
@@ -279,7 +264,7 @@ inline void write_tokenizer_json(const hf_bpe& codec, const std::filesystem::pat
 
 /// Reads processor_config.json. @throws format_error
 [[nodiscard]] inline hf_fast_config read_processor_config(const std::filesystem::path& path) {
-  return parse_processor_config(detail::read_text(path, "read_processor_config"), path.filename().string());
+  return parse_processor_config(acttok::detail::read_file(path, "read_processor_config"), path.filename().string());
 }
 
 /// processor_config.json text as the reference's save_pretrained writes it (auto_map names the reference's
@@ -296,9 +281,9 @@ inline void write_tokenizer_json(const hf_bpe& codec, const std::filesystem::pat
   return j.dump(2) + "\n";
 }
 
-/// Writes processor_config.json. @throws format_error if the file cannot be written
+/// Writes processor_config.json atomically. @throws error if the file cannot be written
 inline void write_processor_config(const hf_fast_config& c, const std::filesystem::path& path) {
-  detail::write_text(path, processor_config_text(c), "write_processor_config");
+  acttok::detail::write_file_atomically(path, processor_config_text(c), "write_processor_config");
 }
 
 /// Parses tokenizer_config.json and returns clean_up_tokenization_spaces (false when absent: fit() writes false and
@@ -338,23 +323,25 @@ struct fast_directory {
   const auto config = read_processor_config(dir / "processor_config.json");
   bool clean_up = false;
   if (std::filesystem::exists(dir / "tokenizer_config.json"))
-    clean_up = parse_tokenizer_config(detail::read_text(dir / "tokenizer_config.json", "read_directory"));
+    clean_up = parse_tokenizer_config(acttok::detail::read_file(dir / "tokenizer_config.json", "read_directory"));
   return fast_directory{read_tokenizer_json(dir / "tokenizer.json", config.min_token, clean_up), config};
 }
 
-/// Writes tokenizer.json, processor_config.json and tokenizer_config.json into `dir` (created if needed).
-/// @throws invalid_input if config.min_token differs from codec.min_token(); format_error if writing fails
+/// Writes tokenizer.json, processor_config.json and tokenizer_config.json into `dir` (created if needed), each
+/// atomically: a failure never leaves a half-written file in place of a good one.
+/// @throws invalid_input if config.min_token differs from codec.min_token(); error if writing fails
 inline void write_directory(const std::filesystem::path& dir, const hf_bpe& codec, const hf_fast_config& config) {
   if (config.min_token != codec.min_token())
     acttok::detail::raise<invalid_input>("hf::write_directory: config.min_token is ", config.min_token,
                                          " but the codec's min_token is ", codec.min_token(), "; expected equal");
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  if (ec) acttok::detail::raise<format_error>("hf::write_directory: cannot create '", dir.string(), "': ", ec.message());
+  if (ec) acttok::detail::raise<error>("hf::write_directory: cannot create '", dir.string(), "': ", ec.message());
   write_tokenizer_json(codec, dir / "tokenizer.json");
   write_processor_config(config, dir / "processor_config.json");
-  detail::write_text(dir / "tokenizer_config.json", tokenizer_config_text(codec.flags().clean_up_tokenization_spaces),
-                     "hf::write_directory");
+  acttok::detail::write_file_atomically(dir / "tokenizer_config.json",
+                                        tokenizer_config_text(codec.flags().clean_up_tokenization_spaces),
+                                        "hf::write_directory");
 }
 
 }  // namespace hf

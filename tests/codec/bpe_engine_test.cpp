@@ -170,6 +170,15 @@ std::vector<bpe_merge> random_merges(std::mt19937& rng, std::int32_t alphabet, i
   return merges;
 }
 
+// Even trials: a random merge list of up to `size` merges (it may re-create tokens); odd trials: a model trained on
+// random words up to `size` merges.
+std::vector<bpe_merge> random_or_trained_merges(std::mt19937& rng, std::int32_t alphabet, int trial, int size) {
+  if (trial % 2 == 0) return random_merges(rng, alphabet, 1 + trial % size);
+  bpe_train_options o{alphabet + size};
+  o.min_frequency = 0;
+  return acttok::detail::train_bpe(random_words(rng, alphabet), alphabet, o).merges();
+}
+
 }  // namespace
 
 TEST_CASE("bpe engine: training matches the literal HF reference on random word sets") {
@@ -237,14 +246,7 @@ TEST_CASE("bpe engine: encode matches the slow reference") {
   std::mt19937 rng(777);
   for (int trial = 0; trial < 300; ++trial) {
     const std::int32_t alphabet = 1 + trial % 5;
-    std::vector<bpe_merge> merges;
-    if (trial % 2 == 0) {
-      merges = random_merges(rng, alphabet, 1 + trial % 30);
-    } else {
-      bpe_train_options o{alphabet + 30};
-      o.min_frequency = 0;
-      merges = acttok::detail::train_bpe(random_words(rng, alphabet), alphabet, o).merges();
-    }
+    const auto merges = random_or_trained_merges(rng, alphabet, trial, 30);
     const bpe_model model(alphabet, merges);
     for (const auto& w : random_words(rng, alphabet)) {
       std::vector<token_id> out{-7};  // encode appends
@@ -338,14 +340,7 @@ TEST_CASE("bpe engine: the rank-level path equals the heap path and the slow ref
   int monotone = 0, not_monotone = 0;
   for (int trial = 0; trial < 400; ++trial) {
     const std::int32_t alphabet = 1 + trial % 6;
-    std::vector<bpe_merge> merges;
-    if (trial % 2 == 0) {
-      merges = random_merges(rng, alphabet, 1 + trial % 40);
-    } else {
-      bpe_train_options o{alphabet + 40};
-      o.min_frequency = 0;
-      merges = acttok::detail::train_bpe(random_words(rng, alphabet), alphabet, o).merges();
-    }
+    const auto merges = random_or_trained_merges(rng, alphabet, trial, 40);
     const bpe_model model(alphabet, merges);
     (model.rank_monotone() ? monotone : not_monotone) += 1;
     for (const auto& w : random_words(rng, alphabet)) {

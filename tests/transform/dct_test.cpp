@@ -91,6 +91,20 @@ TEST_CASE("dct2 inverse round-trips and is orthonormal") {
   }
 }
 
+TEST_CASE("lengths past the plan cache (a hostile code's thousands of rows) transform exactly, uncached") {
+  // Longer than dct2::max_cached_plan_length: the plan is built for the call and freed, so decoding codes of ever
+  // new lengths cannot grow memory; the results are those of the cached path's arithmetic.
+  const dct2 t;
+  for (const idx h : {dct2::max_cached_plan_length, dct2::max_cached_plan_length + 1, idx{1500}}) {
+    CAPTURE(h);
+    const matrix_d x = random_chunk(h, 2, 900 + static_cast<std::uint64_t>(h));
+    const matrix_d c = t.forward(x);
+    CHECK((c - naive_dct(x)).cwiseAbs().maxCoeff() < 1e-11);
+    CHECK((t.inverse(c, h) - x).cwiseAbs().maxCoeff() < 1e-11);
+    CHECK((t.inverse_batch(c, h, h) - x).cwiseAbs().maxCoeff() < 1e-11);
+  }
+}
+
 TEST_CASE("rendering at 2H gives the same curve sampled twice as densely") {
   // A cosine series with frequencies below H is reproduced exactly at any length: build samples of
   // f(t) = 0.5 + cos(pi t) - 0.3 cos(3 pi t) at t = (i + 1/2) / n.

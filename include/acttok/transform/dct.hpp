@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 namespace acttok {
 
@@ -86,6 +87,11 @@ class dct2 {
   [[nodiscard]] index keep() const noexcept { return keep_; }
   [[nodiscard]] index reference_length() const noexcept { return reference_length_; }
 
+  /// Plans of lengths up to this are cached for the program's life. Longer ones — in practice a hostile code that
+  /// decodes to thousands of rows — get a plan for the one call, so memory stays bounded whatever lengths a model
+  /// sends (caching every such length once grew a fuzzed decoder past 2 GB).
+  static constexpr index max_cached_plan_length = 1024;
+
   /// The n×n orthonormal DCT-II matrix in precision S (row k = frequency k), cached per n.
   /// @throws invalid_input if n < 1
   template <Real S>
@@ -134,12 +140,27 @@ class dct2 {
     return cache.get(n);
   }
 
+  /// The plan for one call: the cached one, or one owned for the call's duration past max_cached_plan_length.
+  template <Real S>
+  class plan_for_call {
+   public:
+    explicit plan_for_call(index n) : cached_(n <= max_cached_plan_length ? &plan<S>(n) : nullptr) {
+      if (cached_ == nullptr) owned_.emplace(n);
+    }
+    [[nodiscard]] const detail::dct_plan<S>* get() const noexcept { return cached_ != nullptr ? cached_ : &*owned_; }
+
+   private:
+    const detail::dct_plan<S>* cached_;
+    std::optional<detail::dct_plan<S>> owned_;
+  };
+
   // Runs the full forward transform of `count` chunks of n rows from `in` (row stride in_ld) into `out` (row
   // stride out_ld), keeping the first `rows` coefficient rows of each.
   template <Real S>
   static void forward_rows(const S* in, index in_ld, index n, index d, index count, S* out, index out_ld, index rows) {
     if (count == 0 || d == 0) return;
-    detail::dct_forward<S>({&plan<S>(n), in, in_ld, n * in_ld, out, out_ld, rows * out_ld, d, count, rows});
+    const plan_for_call<S> p(n);
+    detail::dct_forward<S>({p.get(), in, in_ld, n * in_ld, out, out_ld, rows * out_ld, d, count, rows});
   }
 
   // A truncated plan's coefficients: the first min(K, n) rows of the full transform (rows at or above n are not
@@ -196,8 +217,8 @@ class dct2 {
     if (!truncated() && n == r) {  // the orthonormal inverse, on the folded basis
       matrix<S> out(n, coeffs.cols());
       if (coeffs.cols() > 0)
-        detail::dct_inverse<S>({&plan<S>(n), coeffs.data(), coeffs.outerStride(), 0, out.data(), coeffs.cols(), 0,
-                                coeffs.cols(), 1, n});
+        detail::dct_inverse<S>({plan_for_call<S>(n).get(), coeffs.data(), coeffs.outerStride(), 0, out.data(),
+                                coeffs.cols(), 0, coeffs.cols(), 1, n});
       return out;
     }
     return synthesis<S>(r, n) * coeffs;
@@ -217,8 +238,8 @@ class dct2 {
     matrix<S> out(count * n, d);
     if (count == 0 || d == 0) return out;
     if (!truncated() && n == r) {
-      detail::dct_inverse<S>({&plan<S>(n), stacked.data(), stacked.outerStride(), r * stacked.outerStride(),
-                              out.data(), d, n * d, d, count, n});
+      detail::dct_inverse<S>({plan_for_call<S>(n).get(), stacked.data(), stacked.outerStride(),
+                              r * stacked.outerStride(), out.data(), d, n * d, d, count, n});
       return out;
     }
     const matrix<S> synth = synthesis<S>(r, n);

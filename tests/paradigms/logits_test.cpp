@@ -37,6 +37,23 @@ TEST_CASE("logit_expectation: hand-computed softmax-weighted means") {
   CHECK(ef[1] == doctest::Approx(1.0 / 3.0).epsilon(1e-14));
 }
 
+TEST_CASE("logit_expectation: bin values near the double range give a finite mean inside it") {
+  // Σ w·v overflows for values near ±DBL_MAX (fuzz finding); the mean of finite values is finite and within them.
+  constexpr double big = std::numeric_limits<double>::max();
+  const std::vector<double> values = {-big, -big, 1.0};
+  const matrix_d logits = matrix_d::Zero(1, 3);  // equal weights
+  const double mean = acttok::logit_expectation(logits, values).front();
+  REQUIRE(std::isfinite(mean));
+  CHECK(mean == doctest::Approx(-2.0 / 3.0 * big).epsilon(1e-12));
+  const std::vector<double> huge = {-big, 2.8e200, -big, -big};
+  matrix_d peaked(1, 4);
+  peaked << 0.0, 5.0, 0.0, 0.0;
+  const double m = acttok::logit_expectation(peaked, huge).front();
+  CHECK(std::isfinite(m));
+  CHECK(m >= -big);
+  CHECK(m <= 2.8e200);
+}
+
 TEST_CASE("logit_argmax: the largest logit, ties to the lowest column") {
   matrix_d z(3, 4);
   z << 0.1, 0.5, 0.2, 0.5, -3.0, -2.0, -1.0, -4.0, 2.0, 2.0, 2.0, 2.0;

@@ -7,6 +7,7 @@
 #include "acttok/core/types.hpp"
 #include "acttok/quantize/uniform_bins.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <span>
 #include <string_view>
@@ -97,6 +98,17 @@ template <Real S>
       acc += w * values[static_cast<std::size_t>(c)];
     }
     out[static_cast<std::size_t>(r)] = acc / z;
+    if (!std::isfinite(out[static_cast<std::size_t>(r)])) [[unlikely]] {
+      // Bin values near ±DBL_MAX overflow the weighted sum although the mean of finite values is finite: redo it
+      // on values scaled into [-1, 1], kept inside the values' range (a mean cannot leave it), then scale back.
+      const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+      const double scale = std::max(std::abs(*lo), std::abs(*hi));
+      double scaled = 0.0;
+      for (index c = 0; c < logits.cols(); ++c)
+        scaled += std::exp((static_cast<double>(logits(r, c)) - top) / temperature) *
+                  (values[static_cast<std::size_t>(c)] / scale);
+      out[static_cast<std::size_t>(r)] = std::clamp(std::clamp(scaled / z, *lo / scale, *hi / scale) * scale, *lo, *hi);
+    }
   }
   return out;
 }

@@ -87,10 +87,11 @@ class dct2 {
   [[nodiscard]] index keep() const noexcept { return keep_; }
   [[nodiscard]] index reference_length() const noexcept { return reference_length_; }
 
-  /// Plans of lengths up to this are cached for the program's life. Longer ones — in practice a hostile code that
-  /// decodes to thousands of rows — get a plan for the one call, so memory stays bounded whatever lengths a model
-  /// sends (caching every such length once grew a fuzzed decoder past 2 GB).
-  static constexpr index max_cached_plan_length = 1024;
+  /// Plans of lengths up to this are cached for the program's life (all of them together take ~25 MB; a plan of
+  /// length n holds ~n²/2.7 values). Longer ones — in practice a hostile code that decodes to hundreds of rows — get
+  /// a plan for the one call, so memory stays bounded whatever lengths a model sends (caching every length once
+  /// grew a fuzzed decoder past 2 GB).
+  static constexpr index max_cached_plan_length = 256;
 
   /// The n×n orthonormal DCT-II matrix in precision S (row k = frequency k), cached per n.
   /// @throws invalid_input if n < 1

@@ -179,6 +179,18 @@ std::vector<bpe_merge> random_or_trained_merges(std::mt19937& rng, std::int32_t 
   return acttok::detail::train_bpe(random_words(rng, alphabet), alphabet, o).merges();
 }
 
+// `n` words of `length` symbols walking by −1, 0 or +1 from `start`, clamped to [0, hi]; each counted once.
+std::vector<bpe_word> walk_words(std::mt19937& rng, std::size_t n, int length, token_id start, token_id hi) {
+  std::uniform_int_distribution<token_id> step(-1, 1);
+  std::vector<bpe_word> words(n);
+  for (auto& w : words) {
+    token_id x = start;
+    for (int i = 0; i < length; ++i) w.symbols.push_back(x = std::clamp(x + step(rng), 0, hi));
+    w.count = 1;
+  }
+  return words;
+}
+
 }  // namespace
 
 TEST_CASE("bpe engine: training matches the literal HF reference on random word sets") {
@@ -313,18 +325,10 @@ TEST_CASE("bpe engine: model validation names the merge") {
 TEST_CASE("bpe engine: encode of long sequences matches the slow reference") {
   // long words make deep heaps, many in-place key updates and long merged tokens
   std::mt19937 rng(4242);
-  std::uniform_int_distribution<token_id> step(-1, 1);
-  std::vector<bpe_word> train(200);
-  for (auto& w : train) {
-    token_id x = 4;
-    for (int i = 0; i < 300; ++i) w.symbols.push_back(x = std::clamp(x + step(rng), 0, 8));
-    w.count = 1;
-  }
+  const auto train = walk_words(rng, 200, 300, 4, 8);
   const auto model = acttok::detail::train_bpe(train, 9, bpe_train_options{400});
   for (int trial = 0; trial < 6; ++trial) {
-    std::vector<token_id> s;
-    token_id x = 4;
-    for (int i = 0; i < 200 + 100 * trial; ++i) s.push_back(x = std::clamp(x + step(rng), 0, 8));
+    const std::vector<token_id> s = walk_words(rng, 1, 200 + 100 * trial, 4, 8).front().symbols;
     std::vector<token_id> out;
     model.encode(s, out);
     CAPTURE(trial);
@@ -388,13 +392,7 @@ TEST_CASE("bpe engine: the threaded scan of long position lists gives the serial
   // 1.4M symbols over 3 values: the first merges' lists hold over 2^17 positions, the threshold of the threaded
   // scan, so threads = 2 and 3 take it while threads = 1 scans serially.
   std::mt19937 rng(31337);
-  std::uniform_int_distribution<token_id> step(-1, 1);
-  std::vector<bpe_word> words(2000);
-  for (auto& w : words) {
-    token_id x = 1;
-    for (int i = 0; i < 700; ++i) w.symbols.push_back(x = std::clamp(x + step(rng), 0, 2));
-    w.count = 1;
-  }
+  const auto words = walk_words(rng, 2000, 700, 1, 2);
   bpe_train_options o{3 + 60};
   o.min_frequency = 0;
   o.threads = 1;

@@ -1,16 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
-// Test support for the bad-input table: small fitted tokenizers of every paradigm and scratch files.
+// Test support for the bad-input table: small fitted tokenizers of every paradigm (scratch files: support/files.hpp).
 #pragma once
 
-#include <unistd.h>
-
-#include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <string>
-#include <system_error>
 
 #include "../support/data.hpp"
+#include "../support/files.hpp"
 #include "../support/walks.hpp"
 #include "acttok/any_tokenizer.hpp"
 #include "acttok/codec/hf_bpe.hpp"
@@ -61,32 +56,5 @@ template <class Tok>
 matrix_d first_chunk(const Tok& t) {
   return t.chunk(training()[0]).front();
 }
-
-inline std::string slurp(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-inline void spit(const std::filesystem::path& file, const std::string& bytes) {
-  std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  out << bytes;
-}
-
-/// A fresh scratch directory, removed with the object.
-struct scratch {
-  std::filesystem::path path;
-  explicit scratch(const std::string& tag)
-      : path(std::filesystem::temp_directory_path() / ("acttok_badinput_" + tag + "_" + std::to_string(::getpid()))) {
-    std::filesystem::remove_all(path);
-    std::filesystem::create_directories(path);
-  }
-  scratch(const scratch&) = delete;
-  scratch& operator=(const scratch&) = delete;
-  ~scratch() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  [[nodiscard]] std::filesystem::path operator/(const std::string& name) const { return path / name; }
-};
 
 }  // namespace acttok::test

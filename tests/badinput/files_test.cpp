@@ -13,7 +13,7 @@
 #include "badinput_support.hpp"
 
 using namespace acttok;
-using acttok::test::scratch;
+using acttok::test::scratch_dir;
 using acttok::test::slurp;
 using acttok::test::spit;
 
@@ -66,7 +66,7 @@ void check_round_trip(const Tok& t, const std::filesystem::path& file) {
 }  // namespace
 
 TEST_CASE("save and load round trips are bit-exact for every paradigm") {
-  const scratch dir("roundtrip");
+  const scratch_dir dir("roundtrip");
   check_round_trip(test::fitted_fast(), dir / "fast.json");
   check_round_trip(test::fitted_fast_hf(), dir / "fast_hf.json");
   check_round_trip(test::fitted_vq(), dir / "vq.json");
@@ -89,7 +89,7 @@ TEST_CASE("save and load round trips are bit-exact for every paradigm") {
 }
 
 TEST_CASE("bad input: truncated tokenizer file") {
-  const scratch dir("truncated");
+  const scratch_dir dir("truncated");
   test::fitted_fast().save(dir / "good.json");
   const std::string text = slurp(dir / "good.json");
   for (const std::size_t keep : {std::size_t{0}, std::size_t{1}, text.size() / 3, text.size() / 2, text.size() - 3}) {
@@ -104,7 +104,7 @@ TEST_CASE("bad input: truncated tokenizer file") {
 TEST_CASE("bad input: bit-flipped tokenizer file") {
   // Every single-bit flip of a saved file is refused, or (a flip that keeps the same content, like 1e-05 → 1E-05)
   // loads the very same tokenizer: never a silently different one.
-  const scratch dir("flipped");
+  const scratch_dir dir("flipped");
   test::fitted_binning().save(dir / "good.json");
   const std::string text = slurp(dir / "good.json");
   const std::string original = test::fitted_binning().to_json().dump();
@@ -154,7 +154,7 @@ TEST_CASE("bad input: wrong format or version of a tokenizer file") {
 }
 
 TEST_CASE("bad input: tokenizer file of another paradigm") {
-  const scratch dir("paradigm");
+  const scratch_dir dir("paradigm");
   test::fitted_vq().save(dir / "vq.json");
   // Which section is named first depends on the compiler (the sections are read as constructor arguments).
   CHECK_THROWS_WITH_AS((void)fast::load(dir / "vq.json"), doctest::Contains("but this tokenizer type expects '"),
@@ -229,7 +229,7 @@ TEST_CASE("bad input: malformed field in a tokenizer file (checksum valid)") {
 
 TEST_CASE("bad input: a tokenizer file with a number beyond double's range") {
   // nlohmann reports 1e5000 as out_of_range, not parse_error: still a format_error naming the file.
-  const scratch dir("huge_number");
+  const scratch_dir dir("huge_number");
   test::fitted_fast().save(dir / "good.json");
   std::string text = slurp(dir / "good.json");
   const auto pos = text.find("\"dims\": ");
@@ -243,7 +243,7 @@ TEST_CASE("bad input: a tokenizer file with a number beyond double's range") {
 }
 
 TEST_CASE("bad input: missing tokenizer file") {
-  const scratch dir("missing");
+  const scratch_dir dir("missing");
   CHECK_THROWS_WITH_AS((void)fast::load(dir / "nope.json"), doctest::Contains("tokenizer::load: cannot open '"),
                        format_error);
   CHECK_THROWS_WITH_AS((void)fast::load(dir / "nope.json"), doctest::Contains("No such file or directory"),
@@ -254,7 +254,7 @@ TEST_CASE("bad input: missing tokenizer file") {
 }
 
 TEST_CASE("a save that cannot create its temporary file leaves the good file intact") {
-  const scratch dir("durable_create");
+  const scratch_dir dir("durable_create");
   const auto file = dir / "tok.json";
   test::fitted_fast().save(file);
   const std::string good = slurp(file);
@@ -271,7 +271,7 @@ TEST_CASE("a save that cannot create its temporary file leaves the good file int
 }
 
 TEST_CASE("a save whose write fails half-way leaves the good file intact") {
-  const scratch dir("durable_write");
+  const scratch_dir dir("durable_write");
   const auto file = dir / "tok.json";
   test::fitted_binning().save(file);
   const std::string good = slurp(file);
@@ -304,7 +304,7 @@ TEST_CASE("a save into a read-only directory leaves the good file intact") {
     MESSAGE("skipped: running as root, which ignores directory permissions (the two tests above cover the failure)");
     return;
   }
-  const scratch dir("durable_readonly");
+  const scratch_dir dir("durable_readonly");
   const auto file = dir / "tok.json";
   test::fitted_binning().save(file);
   const std::string good = slurp(file);

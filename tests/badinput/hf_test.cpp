@@ -143,7 +143,7 @@ TEST_CASE("bad input: malformed processor_config.json (HF)") {
 }
 
 TEST_CASE("bad input: missing or incomplete Hugging Face directory") {
-  const test::scratch dir("hfdir");
+  const test::scratch_dir dir("hfdir");
   CHECK_THROWS_WITH_AS((void)hf::read_directory(dir.path), doctest::Contains("cannot open"), format_error);
   hf_fast_config config;
   config.min_token = codec().min_token();

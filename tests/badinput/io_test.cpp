@@ -11,7 +11,7 @@
 
 using namespace acttok;
 using acttok::test::fixture;
-using acttok::test::scratch;
+using acttok::test::scratch_dir;
 using acttok::test::spit;
 
 namespace {
@@ -35,7 +35,7 @@ std::string doubles(std::initializer_list<double> v) {
   return s;
 }
 
-void check_csv(const scratch& dir, const std::string& text, const std::string& message) {
+void check_csv(const scratch_dir& dir, const std::string& text, const std::string& message) {
   const auto file = dir / "actions.csv";
   spit(file, text);
   CHECK_THROWS_WITH_AS((void)read_csv(file), doctest::Contains((file.string() + message).c_str()), format_error);
@@ -45,28 +45,28 @@ void check_csv(const scratch& dir, const std::string& text, const std::string& m
 }  // namespace
 
 TEST_CASE("bad input: ragged CSV row") {
-  const scratch dir("csv_ragged");
+  const scratch_dir dir("csv_ragged");
   check_csv(dir, "episode,t,a0,a1\n0,0,1.0,2.0\n0,1,1.5\n",
             ":3: ragged row: found 3 fields, expected 4 (episode, t and 2 action columns)");
   check_csv(dir, "episode,t,a0,a1\n0,0,1.0,2.0,3.0\n", ":2: ragged row: found 5 fields, expected 4");
 }
 
 TEST_CASE("bad input: non-numeric CSV field") {
-  const scratch dir("csv_text");
+  const scratch_dir dir("csv_text");
   check_csv(dir, "episode,t,a0,a1\n0,0,1.0,abc\n", ":2: field 4 (column 'a1') is not a number: 'abc'");
   check_csv(dir, "episode,t,a0\n0,x,1.0\n", ":2: field 2 (t) is not a non-negative integer: 'x'");
   check_csv(dir, "episode,t,a0\n0,0,1e999\n", ":2: field 3 (column 'a0') is out of the range of double: '1e999'");
 }
 
 TEST_CASE("bad input: NaN or infinite CSV value") {
-  const scratch dir("csv_nan");
+  const scratch_dir dir("csv_nan");
   check_csv(dir, "episode,t,a0,a1\n0,0,1.0,2.0\n0,1,nan,2.0\n",
             ":3: field 3 (column 'a0') is NaN ('nan'); the format allows finite values only");
   check_csv(dir, "episode,t,a0\n0,0,-inf\n", ":2: field 3 (column 'a0') is infinite ('-inf')");
 }
 
 TEST_CASE("bad input: CSV structure (header, episodes, steps, empty)") {
-  const scratch dir("csv_structure");
+  const scratch_dir dir("csv_structure");
   check_csv(dir, "", ": the file is empty, expected a header line");
   check_csv(dir, "ep,t,a0\n0,0,1.0\n", ":1: bad header 'ep,t,a0'");
   check_csv(dir, "episode,t,a0,a0\n0,0,1,2\n", ":1: bad header: column name 'a0' appears twice");
@@ -75,7 +75,7 @@ TEST_CASE("bad input: CSV structure (header, episodes, steps, empty)") {
 }
 
 TEST_CASE("bad input: missing dataset file or directory") {
-  const scratch dir("missing_data");
+  const scratch_dir dir("missing_data");
   for (const char* name : {"none.csv", "none.npy", "none.npz"}) {
     CAPTURE(name);
     CHECK_THROWS_WITH_AS((void)read_dataset(dir / name),
@@ -89,7 +89,7 @@ TEST_CASE("bad input: missing dataset file or directory") {
 }
 
 TEST_CASE("bad input: wrong shape in a .npy file") {
-  const scratch dir("npy_shape");
+  const scratch_dir dir("npy_shape");
   const auto file = dir / "a.npy";
   spit(file, npy("{'descr': '<f8', 'fortran_order': False, 'shape': (3,), }", doubles({1, 2, 3})));
   CHECK_THROWS_WITH_AS((void)read_npy(file),
@@ -120,7 +120,7 @@ TEST_CASE("bad input: wrong shape in a .npz archive") {
                        format_error);
   CHECK_THROWS_WITH_AS((void)read_npz(fixture("io_bad_crc.npz")), doctest::Contains("fails its CRC-32 check"),
                        format_error);
-  const scratch dir("npz");
+  const scratch_dir dir("npz");
   spit(dir / "x.npz", "not a zip at all, but long enough to look for a directory");
   CHECK_THROWS_WITH_AS((void)read_npz(dir / "x.npz"), doctest::Contains("not a zip archive"), format_error);
 }
@@ -137,7 +137,7 @@ TEST_CASE("bad input: wrong shape or content in an HDF5 file") {
   CHECK_THROWS_WITH_AS((void)read_hdf5(fixture("io_bad_not_hdf5.h5")),
                        doctest::Contains("not an HDF5 file (no HDF5 signature)"), format_error);
   // Truncating a good file: the reader refuses it instead of reading garbage.
-  const scratch dir("hdf5_cut");
+  const scratch_dir dir("hdf5_cut");
   const std::string good = test::slurp(fixture("io_good.hdf5"));
   spit(dir / "cut.hdf5", good.substr(0, good.size() / 2));
   CHECK_THROWS_AS((void)read_hdf5(dir / "cut.hdf5"), format_error);

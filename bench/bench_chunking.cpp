@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-// acttok: complexity-targeted chunking (Stable-FAST Algorithm 1), the literal grow-and-recount algorithm against the
-// fast path, on each shared real dataset and level; both give the same windows (checked once per dataset here too).
+// acttok: complexity-targeted chunking (Stable-FAST Algorithm 1) on each shared real dataset and level: the fast path
+// against the naive grow-and-recount algorithm, with its DCT planned afresh for every window (Literal: a direct port
+// of Algorithm 1) and with the library's cached plans (Naive: the same algorithm on the tokenizer's own measure).
+// All three give the same windows (checked once per dataset and level here too).
 #include <benchmark/benchmark.h>
 
 #include "acttok/chunk/complexity_targeted.hpp"
@@ -49,8 +51,23 @@ const prepared* prepare(const std::string& name, complexity_level level) {
   return slot.get();
 }
 
-// range(0): dataset index, range(1): level; `fast` picks the path.
-void run(benchmark::State& state, bool fast) {
+// Algorithm 1's complexity of one window with nothing cached: dct2's factorization planned for this window's length
+// (the code path dct2 takes for lengths it does not cache), every coefficient rounded and counted.
+struct uncached_measure {
+  const measure_tokenizer* tok;
+  acttok::index operator()(const matrix_d& chunk) const {
+    const index h = chunk.rows(), d = chunk.cols();
+    const acttok::detail::dct_plan<double> plan(h);
+    matrix_d coeffs(h, d);
+    acttok::detail::dct_forward<double>({&plan, chunk.data(), d, h * d, coeffs.data(), d, h * d, d, 1, h});
+    return tok->quantizer().count_nonzero<double>(coeffs);
+  }
+};
+
+enum class path { literal, naive, fast };
+
+// range(0): dataset index, range(1): level.
+void run(benchmark::State& state, path which) {
   const std::string name = kDatasets[state.range(0)];
   const auto level = static_cast<complexity_level>(state.range(1));
   const prepared* p = prepare(name, level);
@@ -60,19 +77,26 @@ void run(benchmark::State& state, bool fast) {
   }
   const auto& k = p->tok.chunker();
   const auto naive_measure = [&](const matrix_d& c) { return p->tok.complexity(c); };
+  const uncached_measure literal_measure{&p->tok};
   static std::map<std::pair<std::string, int>, bool> checked;
   if (!checked[{name, static_cast<int>(level)}]) {
-    for (const auto& e : p->normalized)
-      if (k.windows(e, p->tok.measure()) != acttok::detail::naive_targeted_windows(k, e, naive_measure)) {
-        state.SkipWithError("fast and naive windows differ");
+    for (const auto& e : p->normalized) {
+      const auto fast = k.windows(e, p->tok.measure());
+      if (fast != acttok::detail::naive_targeted_windows(k, e, naive_measure) ||
+          fast != acttok::detail::naive_targeted_windows(k, e, literal_measure)) {
+        state.SkipWithError("the fast, naive and literal windows differ");
         return;
       }
+    }
     checked[{name, static_cast<int>(level)}] = true;
   }
   for (auto _ : state) {
     for (const auto& e : p->normalized) {
-      if (fast) benchmark::DoNotOptimize(k.windows(e, p->tok.measure()));
-      else benchmark::DoNotOptimize(acttok::detail::naive_targeted_windows(k, e, naive_measure));
+      switch (which) {
+        case path::literal: benchmark::DoNotOptimize(acttok::detail::naive_targeted_windows(k, e, literal_measure)); break;
+        case path::naive: benchmark::DoNotOptimize(acttok::detail::naive_targeted_windows(k, e, naive_measure)); break;
+        case path::fast: benchmark::DoNotOptimize(k.windows(e, p->tok.measure())); break;
+      }
     }
   }
   state.SetLabel(name + " level " + std::to_string(state.range(1)) + " C=" + std::to_string(*k.target()));
@@ -80,8 +104,9 @@ void run(benchmark::State& state, bool fast) {
                                                   benchmark::Counter::kIsRate);
 }
 
-void BM_ChunkNaive(benchmark::State& state) { run(state, false); }
-void BM_ChunkFast(benchmark::State& state) { run(state, true); }
+void BM_ChunkLiteral(benchmark::State& state) { run(state, path::literal); }
+void BM_ChunkNaive(benchmark::State& state) { run(state, path::naive); }
+void BM_ChunkFast(benchmark::State& state) { run(state, path::fast); }
 
 void datasets_and_levels(benchmark::internal::Benchmark* b) {
   for (int d = 0; d < 4; ++d)
@@ -91,5 +116,6 @@ void datasets_and_levels(benchmark::internal::Benchmark* b) {
 
 }  // namespace
 
+BENCHMARK(BM_ChunkLiteral)->Apply(datasets_and_levels);
 BENCHMARK(BM_ChunkNaive)->Apply(datasets_and_levels);
 BENCHMARK(BM_ChunkFast)->Apply(datasets_and_levels);

@@ -107,9 +107,13 @@ class tokenizer {
     if constexpr (requires { chunker_.fit(normalized, measure); }) chunker_.fit(normalized, measure);
 
     // Every (episode, window) pair, in episode order then window order.
+    std::vector<std::vector<window>> per_episode(normalized.size());
+    detail::parallel_for(normalized.size(), opt.threads,
+                         [&](std::size_t e) { per_episode[e] = chunker_.windows(normalized[e], measure); });
     std::vector<std::pair<std::size_t, window>> all;
     for (std::size_t e = 0; e < normalized.size(); ++e)
-      for (const window w : chunker_.windows(normalized[e], measure)) all.emplace_back(e, w);
+      for (const window w : per_episode[e]) all.emplace_back(e, w);
+    per_episode = {};
     std::vector<matrix_d> coeffs(all.size());
     detail::parallel_for(all.size(), opt.threads, [&](std::size_t j) {
       coeffs[j] = transform_.forward(extract_window<double>(normalized[all[j].first], all[j].second));

@@ -11,6 +11,7 @@
 
 #include "../support/walks.hpp"
 #include "acttok/any_tokenizer.hpp"
+#include "acttok/core/parallel.hpp"
 #include "acttok/hf.hpp"
 #include "acttok/paradigms.hpp"
 
@@ -155,7 +156,7 @@ TEST_CASE("DCT bases first built by many threads at once are the single-threaded
 }
 
 TEST_CASE("fit on many threads gives the tokenizer fit on one") {
-  for (const char* name : {"fast", "vq", "binning", "fourier-flow", "bspline"}) {
+  for (const char* name : {"fast", "stable-fast", "vq", "binning", "fourier-flow", "bspline"}) {
     CAPTURE(name);
     auto one = acttok::any_tokenizer::make(name, {.horizon = 8, .stride = 2, .vocab_size = 200});
     auto many = acttok::any_tokenizer::make(name, {.horizon = 8, .stride = 2, .vocab_size = 200});
@@ -182,5 +183,56 @@ TEST_CASE("one any_tokenizer shared by threads, each decoding and encoding") {
       }
     });
   for (auto& th : pool) th.join();
+  CHECK(mismatches.load() == 0);
+}
+
+// ---- the shared pool behind parallel_for ------------------------------------------------------------------------
+
+namespace {
+
+/// How many times parallel_for(n, threads) calls each index.
+std::vector<int> visits(std::size_t n, unsigned threads) {
+  std::vector<std::atomic<int>> seen(n);
+  acttok::detail::parallel_for(n, threads, [&](std::size_t i) { seen[i].fetch_add(1); });
+  std::vector<int> out;
+  for (auto& s : seen) out.push_back(s.load());
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("parallel_for calls every index exactly once, whatever the thread count") {
+  for (const unsigned threads : {0U, 1U, 2U, 3U, kThreads})
+    for (const std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{2}, std::size_t{7}, std::size_t{1000}}) {
+      CAPTURE(threads);
+      CAPTURE(n);
+      CHECK(visits(n, threads) == std::vector<int>(n, 1));
+    }
+}
+
+TEST_CASE("parallel_for rethrows a worker's exception on the caller, and the pool keeps working") {
+  const auto run = [] {
+    acttok::detail::parallel_for(100, 4, [](std::size_t i) {
+      if (i == 57) acttok::detail::raise<acttok::invalid_input>("item ", i, " is bad");
+    });
+  };
+  CHECK_THROWS_WITH_AS(run(), "item 57 is bad", acttok::invalid_input);
+  CHECK(visits(100, 4) == std::vector<int>(100, 1));
+}
+
+TEST_CASE("parallel_for nested in parallel_for, and called from many threads at once, completes every index") {
+  std::vector<std::atomic<int>> seen(64 * 32);
+  acttok::detail::parallel_for(64, 4, [&](std::size_t i) {
+    acttok::detail::parallel_for(32, 4, [&](std::size_t j) { seen[i * 32 + j].fetch_add(1); });
+  });
+  int wrong = 0;
+  for (auto& s : seen) wrong += s.load() != 1;
+  CHECK(wrong == 0);
+
+  std::atomic<int> mismatches{0};
+  run_together([&](unsigned t) {
+    for (int rep = 0; rep < 20; ++rep)
+      if (visits(100 + t, 3) != std::vector<int>(100 + t, 1)) mismatches.fetch_add(1);
+  });
   CHECK(mismatches.load() == 0);
 }

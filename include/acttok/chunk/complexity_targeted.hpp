@@ -491,7 +491,6 @@ class dct_window_counter {
     e0_.resize(ds);
     e1_.resize(ds);
     e2_.resize(ds);
-    bound_.resize(ds);
   }
 
   [[nodiscard]] index rows() const noexcept { return rows_; }
@@ -504,7 +503,7 @@ class dct_window_counter {
   }
 
   /// An upper bound on the count of every window [t, t + h'), 1 ≤ h' ≤ h (never below the measure's count), so
-  /// non-decreasing in h; the search stops once the bound reaches `limit` (it then returns a value ≥ limit).
+  /// non-decreasing in h; it stops once the bound reaches `limit` (and then returns a value ≥ limit).
   /// Per dimension: the mean row, plus at most j rows above it, where j rows need (in units of τ²) energy at
   /// least j in Σ_{k≥1} X_k² = Σx² − (Σx)²/h, at least Σ_{i≤j} μ_i in Σ μ_k X_k² = Σ(Δx)² and at least
   /// Σ_{i≤j} μ_i² in Σ μ_k² X_k² = ‖Lx‖² (the cheapest rows are the lowest, μ increasing), so the largest j
@@ -538,23 +537,19 @@ class dct_window_counter {
       const double first = x[d + c] - x[c];
       e1_[cs] = (std::max(b1[c] - a1[c], 0.0) + margin(1, c) + g.term) * iw;
       e2_[cs] = (3.0 * first * first * (1.0 + 4.0 * u) + grow * (std::max(b2[c] - a2[c], 0.0) + margin(2, c) + g.term)) * iw;
-      bound_[cs] = 0;
     }
-    // Rows above the mean, one j at a time (NaN energies, when τ is 0, make every j possible: the cap h − 1).
+    // Rows above the mean: j is possible while j ≤ e0, Σ_{i≤j} μ_i ≤ e1 and Σ_{i≤j} μ_i² ≤ e2, each side increasing in
+    // j, so each dimension's count ends at the first j that fails (a NaN energy, when τ is 0, fails none: h − 1).
+    // Counted up from 0: most dimensions stop within a row or two.
+    const double* const c1 = geo.cum1.data() + 1;
+    const double* const c2 = geo.cum2.data() + 1;
+    const index cap = h - 1;
     index total = d;
-    const std::size_t ds = static_cast<std::size_t>(d);
-    for (index j = 1; j < h && total < limit; ++j) {
-      const double jd = static_cast<double>(j), c1 = geo.cum1[static_cast<std::size_t>(j)],
-                   c2 = geo.cum2[static_cast<std::size_t>(j)];
-      std::int32_t grew = 0;
-      for (std::size_t c = 0; c < ds; ++c) {
-        const bool no = jd > e0_[c] || c1 > e1_[c] || c2 > e2_[c];  // false for NaN: j possible
-        const std::int32_t f = (!no && bound_[c] == static_cast<std::int32_t>(j - 1)) ? 1 : 0;
-        bound_[c] += f;
-        grew += f;
-      }
-      if (grew == 0) break;
-      total += grew;
+    for (std::size_t c = 0; c < static_cast<std::size_t>(d) && total < limit; ++c) {
+      const double f0 = e0_[c], f1 = e1_[c], f2 = e2_[c];
+      index j = 0;
+      while (j < cap && !(static_cast<double>(j + 1) > f0 || c1[j] > f1 || c2[j] > f2)) ++j;
+      total += j;
     }
     return total;
   }
@@ -835,7 +830,6 @@ class dct_window_counter {
   }
   std::vector<length_info> lengths_;  // by window length, built on first use
   std::vector<double> e0_, e1_, e2_;  // upper_bound's per-dimension scratch
-  std::vector<std::int32_t> bound_;
   // count_batch's scratch: folded windows (row n, lane = start × D + dimension), a block of coefficient rows, the
   // per-lane residual energies, decided non-zero symbols, doubt flags and tail bounds; positions of active starts.
   std::vector<double> fold_s_, fold_d_, coef_e_, coef_o_, r0_, r1_, r2_, nonzero_, doubt_;
@@ -869,7 +863,7 @@ template <class F>
   prev_hi.assign(n, 0);
   thread_local std::vector<std::vector<index>> bucket;  // by next length, start positions
   if (bucket.size() < static_cast<std::size_t>(longest + 1)) bucket.resize(static_cast<std::size_t>(longest + 1));
-  for (auto& b : bucket) b.clear();
+  for (index h = 0; h <= longest; ++h) bucket[static_cast<std::size_t>(h)].clear();  // longer ones are never read
   index skip = 0;  // every length ≤ skip provably stays below C (0: none)
   for (std::size_t i = 0; i < n; ++i) {
     const index t = starts[i];
@@ -893,10 +887,7 @@ template <class F>
       out[i].length = longest;
       continue;
     }
-    if (skip > 0) {
-      (void)below(skip);  // `bound` is now the bound of the longest skipped length
-      prev_hi[i] = bound;
-    }
+    if (skip > 0) prev_hi[i] = bound;  // the last length `below` proved is `skip`
     bucket[static_cast<std::size_t>(skip + 1)].push_back(static_cast<index>(i));
   }
 

@@ -7,7 +7,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
-#include <exception>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -19,6 +18,7 @@
 #include <vector>
 
 #include "acttok/core/error.hpp"
+#include "acttok/core/parallel.hpp"
 #include "acttok/core/types.hpp"
 
 #if defined(__linux__)
@@ -1341,26 +1341,10 @@ class bpe_trainer {
     }
   }
 
+  // f(t) for t in [0, threads), on the shared pool.
   template <class F>
   static void run_threads(unsigned threads, F&& f) {
-    if (threads <= 1) {
-      f(0U);
-      return;
-    }
-    std::vector<std::exception_ptr> errors(threads);
-    std::vector<std::thread> pool;
-    pool.reserve(threads);
-    for (unsigned t = 0; t < threads; ++t)
-      pool.emplace_back([&, t] {
-        try {
-          f(t);
-        } catch (...) {
-          errors[t] = std::current_exception();
-        }
-      });
-    for (auto& th : pool) th.join();
-    for (auto& e : errors)
-      if (e) std::rethrow_exception(e);
+    thread_pool::shared().run(threads, threads, [&](std::size_t t) { f(static_cast<unsigned>(t)); });
   }
 
   [[nodiscard]] bool is_pair_at(std::uint32_t g, token_id l, token_id r) const noexcept {

@@ -104,7 +104,10 @@ class tokenizer {
     detail::parallel_for(data.size(), opt.threads,
                          [&](std::size_t i) { normalized[i] = normalizer_.normalize(data[i]); });
     const complexity_measure measure = this->measure();
-    if constexpr (requires { chunker_.fit(normalized, measure); }) chunker_.fit(normalized, measure);
+    if constexpr (requires { chunker_.fit(normalized, measure, opt.threads); })
+      chunker_.fit(normalized, measure, opt.threads);
+    else if constexpr (requires { chunker_.fit(normalized, measure); })
+      chunker_.fit(normalized, measure);
 
     // Every (episode, window) pair, in episode order then window order.
     std::vector<std::vector<window>> per_episode(normalized.size());

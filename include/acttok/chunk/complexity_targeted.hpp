@@ -5,6 +5,7 @@
 #include "acttok/chunk/concepts.hpp"
 #include "acttok/chunk/fixed.hpp"
 #include "acttok/core/error.hpp"
+#include "acttok/core/parallel.hpp"
 #include "acttok/core/result.hpp"
 #include "acttok/core/serialize.hpp"
 #include "acttok/core/types.hpp"
@@ -148,10 +149,11 @@ class complexity_targeted_chunker {
   /// Part I: calibrates the target C on normalized episodes (no-op when the target was given).
   /// @param normalized  episodes N_i×D, as the tokenizer's normalizer outputs them
   /// @param measure     complexity of a normalized chunk (the tokenizer passes its own)
+  /// @param threads     episodes are counted on this many threads (0: all hardware threads); C does not depend on it
   /// @throws invalid_input on an empty dataset, an empty episode, non-finite values, or a calibrated C of 0 (every
   ///         chunk quantizes to zeros: no length can target it)
   template <class F>
-  void fit(const dataset<double>& normalized, const F& measure);
+  void fit(const dataset<double>& normalized, const F& measure, unsigned threads = 0);
 
   /// Part II: the windows of one normalized episode, in start order.
   /// @throws invalid_input if there is no target (not fitted and none given), the episode is empty or has
@@ -539,17 +541,19 @@ class dct_window_counter {
       e2_[cs] = (3.0 * first * first * (1.0 + 4.0 * u) + grow * (std::max(b2[c] - a2[c], 0.0) + margin(2, c) + g.term)) * iw;
     }
     // Rows above the mean: j is possible while j ≤ e0, Σ_{i≤j} μ_i ≤ e1 and Σ_{i≤j} μ_i² ≤ e2, each side increasing in
-    // j, so each dimension's count ends at the first j that fails (a NaN energy, when τ is 0, fails none: h − 1).
-    // Counted up from 0: most dimensions stop within a row or two.
-    const double* const c1 = geo.cum1.data() + 1;
-    const double* const c2 = geo.cum2.data() + 1;
-    const index cap = h - 1;
+    // j, so the possible j form a prefix 1 … j_c and Σ_c j_c is the number of (j, c) that pass, added up one j at a
+    // time over all dimensions at once (a NaN energy, when τ is 0, fails no test: j_c = h − 1).
+    const double* __restrict f0 = e0_.data();
+    const double* __restrict f1 = e1_.data();
+    const double* __restrict f2 = e2_.data();
     index total = d;
-    for (std::size_t c = 0; c < static_cast<std::size_t>(d) && total < limit; ++c) {
-      const double f0 = e0_[c], f1 = e1_[c], f2 = e2_[c];
-      index j = 0;
-      while (j < cap && !(static_cast<double>(j + 1) > f0 || c1[j] > f1 || c2[j] > f2)) ++j;
-      total += j;
+    for (index j = 1; j < h && total < limit; ++j) {
+      const double jd = static_cast<double>(j), c1 = geo.cum1[static_cast<std::size_t>(j)],
+                   c2 = geo.cum2[static_cast<std::size_t>(j)];
+      index grew = 0;
+      for (index c = 0; c < d; ++c) grew += (!(jd > f0[c]) & !(c1 > f1[c]) & !(c2 > f2[c])) ? 1 : 0;
+      if (grew == 0) break;  // no dimension passes j, so none passes a larger one
+      total += grew;
     }
     return total;
   }
@@ -938,7 +942,7 @@ template <class F>
 }  // namespace detail
 
 template <class F>
-void complexity_targeted_chunker::fit(const dataset<double>& normalized, const F& measure) {
+void complexity_targeted_chunker::fit(const dataset<double>& normalized, const F& measure, unsigned threads) {
   constexpr const char* where = "complexity_targeted_chunker::fit";
   if (target_given_) return;  // a given target is kept; nothing to calibrate
   if (normalized.empty()) detail::raise<invalid_input>(where, ": the dataset has no episodes");
@@ -946,9 +950,10 @@ void complexity_targeted_chunker::fit(const dataset<double>& normalized, const F
   double c = 0;
   if constexpr (detail::dct_round_measure<F>) {
     if (!measure.transform().truncated()) {
-      std::int64_t sum = 0, n = 0;
       const fixed_chunker calibration(initial_length_, 1);
-      for (const auto& episode : normalized) {
+      std::vector<std::int64_t> sums(normalized.size()), counted(normalized.size());  // per episode: exact integers
+      detail::parallel_for(normalized.size(), threads, [&](std::size_t e) {
+        const auto& episode = normalized[e];
         const auto ws = calibration.windows(episode.rows());
         thread_local detail::dct_window_counter counter;
         counter.reset(episode, ws.back().start + initial_length_, measure.quantizer().scale());
@@ -964,9 +969,14 @@ void complexity_targeted_chunker::fit(const dataset<double>& normalized, const F
         }
         for (std::size_t i = 0; i < ts.size(); ++i) {
           const auto& k = counts[i];
-          sum += k.unsure ? static_cast<index>(measure(counter.view(ts[i], initial_length_))) : k.lo;
-          ++n;
+          sums[e] += k.unsure ? static_cast<index>(measure(counter.view(ts[i], initial_length_))) : k.lo;
         }
+        counted[e] = static_cast<std::int64_t>(ts.size());
+      });
+      std::int64_t sum = 0, n = 0;
+      for (std::size_t e = 0; e < normalized.size(); ++e) {
+        sum += sums[e];
+        n += counted[e];
       }
       c = static_cast<double>(sum) / static_cast<double>(n);
     } else {

@@ -26,7 +26,8 @@ struct complexity_archetype {
 
 /// A Chunker says which windows of an episode become chunks. Complexity-driven chunkers measure a candidate chunk
 /// with the tokenizer's own transform and quantizer through the `complexity` callable, never a DCT of their own.
-/// Optional: `template <class F> void fit(const dataset<double>& normalized, F&& complexity)` (calibration).
+/// Optional: `template <class F> void fit(const dataset<double>& normalized, F&& complexity)` (calibration), or the
+/// same with a third argument, `unsigned threads`, which the tokenizer passes its fit_options::threads.
 template <class K>
 concept Chunker = std::copy_constructible<K> && Serializable<K> &&
   requires(const K k, const matrix_d& episode, const detail::complexity_archetype& complexity) {

@@ -1401,7 +1401,7 @@ class bpe_trainer {
         if (!is_pair_at(g, l, r)) continue;
         const std::uint32_t w = word_of(g);
         if (word_mark_[w] == stamp_)
-          hits_.push_back({g, w});
+          hits_.push_back(g);
         else
           list[keep++] = g;
       }
@@ -1409,13 +1409,17 @@ class bpe_trainer {
     where.truncate(keep);
     // Left to right within each word, as HF's scan; positions never move, so position order is that order.
     if (!std::is_sorted(hits_.begin(), hits_.end())) std::sort(hits_.begin(), hits_.end());
+    std::uint32_t w = 0;
     for (std::size_t k = 0; k < hits_.size(); ++k) {
       if (k + lookahead < hits_.size()) {
-        const std::uint32_t ahead = hits_[k + lookahead].first;
+        const std::uint32_t ahead = hits_[k + lookahead];
         prefetch(&nodes_[ahead]);
         if (ahead > 0) prefetch(&nodes_[ahead - 1]);
       }
-      const auto [g, w] = hits_[k];
+      const std::uint32_t g = hits_[k];
+      // the word again (not stored with the hit, which would double the largest buffer of the first merges);
+      // consecutive hits are mostly in the same word
+      if (g >= word_begin_[w + 1] || g < word_begin_[w]) w = word_of(g);
       // HF's scan resumes after the new symbol, so in "aaa" the (a, a) at 1 is gone once 0 merged: re-check
       if (is_pair_at(g, l, r)) merge_at(g, w, id, p, l, r);
     }
@@ -1458,7 +1462,7 @@ class bpe_trainer {
         if (!is_pair_at(g, l, r)) continue;
         const std::uint32_t w = word_of(g);
         if (word_mark_[w] == stamp_)
-          hits[hit++] = {g, w};
+          hits[hit++] = g;
         else
           list[keep++] = g;
       }
@@ -1646,7 +1650,7 @@ class bpe_trainer {
   // below this many listed positions a merge's scan is not worth starting threads for (~100 us per step)
   static constexpr std::uint32_t parallel_scan = std::uint32_t{1} << 17;
   unsigned scan_threads_ = 1;
-  bpe_big_vector<std::pair<std::uint32_t, std::uint32_t>> hits_;  // (position, word) of the merges of one step
+  bpe_big_vector<std::uint32_t> hits_;  // positions of the merges of one step
 };
 
 /// Picks the node layout (narrow when every id and word length fits) and runs the trainer.

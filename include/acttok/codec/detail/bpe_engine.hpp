@@ -1380,6 +1380,10 @@ class bpe_trainer {
   /// then queues the pairs that gained an occurrence (HF drains `where_to_update` into the queue).
   void apply(std::uint32_t set, std::uint32_t p, token_id l, token_id r, token_id id) {
     ++stamp_;
+    if (left_pairs_.size() < static_cast<std::size_t>(vocab_.size())) {
+      left_pairs_.resize(static_cast<std::size_t>(vocab_.size()));
+      right_pairs_.resize(static_cast<std::size_t>(vocab_.size()));
+    }
     sets_.for_each(set, [&](std::uint32_t w) { word_mark_[w] = stamp_; });
     sets_.release(set);
     // Collect the live occurrences in marked words; keep the ones in other words (a later entry for this pair may
@@ -1496,8 +1500,12 @@ class bpe_trainer {
     const std::size_t new_len = vocab_.length(id);
     if (before != none) {
       const token_id a = sym(before);
-      lose(a, l, c);
-      if (vocab_.length(a) + new_len < max_len) gain(a, id, before, w, c);
+      neighbour_pairs& e = neighbour(left_pairs_, a, bpe_pair_key(a, l));
+      lose(e.lost, c);
+      if (vocab_.length(a) + new_len < max_len) {
+        if (e.gained == none) e.gained = find_or_add_pair(bpe_pair_key(a, id));
+        gain(e.gained, before, w, c);
+      }
     }
     nodes_[g] = Nodes::live(id, g, after);
     Nodes::absorb(nodes_[h]);
@@ -1505,13 +1513,30 @@ class bpe_trainer {
       // back link: the absorbed position ending the new span points at its start
       Nodes::set_back(nodes_[after - 1], after - 1, g);
       const token_id b = sym(after);
-      lose(r, b, c);
-      if (new_len + vocab_.length(b) < max_len) gain(id, b, g, w, c);
+      neighbour_pairs& e = neighbour(right_pairs_, b, bpe_pair_key(r, b));
+      lose(e.lost, c);
+      if (new_len + vocab_.length(b) < max_len) {
+        if (e.gained == none) e.gained = find_or_add_pair(bpe_pair_key(id, b));
+        gain(e.gained, g, w, c);
+      }
     }
   }
 
-  void lose(token_id a, token_id b, std::int64_t c) {
-    const std::uint32_t q = find_pair(bpe_pair_key(a, b));
+  /// The pairs one step's merges change next to neighbour token t: (t, l) and (t, id) on the left, (r, t) and
+  /// (id, t) on the right. They depend on t alone, and a step meets few distinct neighbours, so their ids are
+  /// looked up once per step and neighbour instead of hashing into the (cache-cold) pair index at every merge.
+  struct neighbour_pairs {
+    std::uint32_t stamp = 0;  // the step the ids belong to
+    std::uint32_t lost;       // the pair that loses the adjacency, none when untracked (never becomes tracked)
+    std::uint32_t gained;     // the pair that gains it, none until first needed (created then)
+  };
+  neighbour_pairs& neighbour(std::vector<neighbour_pairs>& cache, token_id t, std::uint64_t lost_key) {
+    neighbour_pairs& e = cache[static_cast<std::size_t>(t)];
+    if (e.stamp != stamp_) e = {stamp_, find_pair(lost_key), none};
+    return e;
+  }
+
+  void lose(std::uint32_t q, std::int64_t c) {
     if (q == none) return;  // an untracked pair (over the length limit): its count is never read
     pair_state& qs = pairs_[q];
     qs.count -= c;
@@ -1520,8 +1545,7 @@ class bpe_trainer {
     if (qs.where.size() > 2 * std::size_t{qs.where.live} + 16) compact(qs);
   }
 
-  void gain(token_id a, token_id b, std::uint32_t pos, std::uint32_t w, std::int64_t c) {
-    const std::uint32_t q = find_or_add_pair(bpe_pair_key(a, b));
+  void gain(std::uint32_t q, std::uint32_t pos, std::uint32_t w, std::int64_t c) {
     pair_state& qs = pairs_[q];
     qs.count += c;
     ++qs.where.live;
@@ -1634,7 +1658,8 @@ class bpe_trainer {
   bpe_big_vector<node> nodes_;
   std::vector<std::uint32_t> block_word_;  // word holding position b·block (the last word past the end)
   std::vector<std::uint32_t> word_mark_;
-  std::uint32_t stamp_ = 0;
+  std::uint32_t stamp_ = 0;  // the merge step, for word_mark_ and the neighbour caches
+  std::vector<neighbour_pairs> left_pairs_, right_pairs_;  // by neighbour token id
   pair_store pairs_;
   // pair key -> pair id: open addressing over the ids alone (the key is in the pair state), a third of a table
   // that also stores keys; linear probing, power-of-two capacity, load at most 1/2

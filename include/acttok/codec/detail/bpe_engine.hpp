@@ -1540,9 +1540,10 @@ class bpe_trainer {
     if (q == none) return;  // an untracked pair (over the length limit): its count is never read
     pair_state& qs = pairs_[q];
     qs.count -= c;
+    // No compaction here: a loss never grows the list, and compacting lists that only shrink was a tenth of the
+    // training time (a scan of scattered nodes). Their stale positions go when the pair is merged (apply), or when
+    // it gains again (gain), so the memory stays bounded by the positions ever listed.
     --qs.where.live;
-    // drop stale positions once they are most of the list, so lists of pairs that stop growing shrink too
-    if (qs.where.size() > 2 * std::size_t{qs.where.live} + 16) compact(qs);
   }
 
   void gain(std::uint32_t q, std::uint32_t pos, std::uint32_t w, std::int64_t c) {

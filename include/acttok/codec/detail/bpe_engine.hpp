@@ -483,10 +483,13 @@ class bpe_model {
       links[x.prev].next = x.next;
       links[x.next].prev = x.prev;
     };
+    // The initial ranks first, into `level` (insert overwrites it): independent lookups whose cache misses overlap,
+    // where the insertions between them would chain each through the list stores.
+    for (std::size_t i = 0; i + 1 < n; ++i) level[i] = rank_of(sym[i], sym[i + 1]);
     for (std::size_t i = 0; i + 1 < n; ++i) {
       next[i] = static_cast<std::uint32_t>(i + 1);
       prev[i + 1] = static_cast<std::uint32_t>(i);
-      insert(static_cast<std::uint32_t>(i), rank_of(sym[i], sym[i + 1]));
+      insert(static_cast<std::uint32_t>(i), level[i]);
     }
     next[n - 1] = none;
     prev[0] = none;

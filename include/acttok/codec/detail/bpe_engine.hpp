@@ -483,10 +483,13 @@ class bpe_model {
       links[x.prev].next = x.next;
       links[x.next].prev = x.prev;
     };
+    // The initial ranks first, into `level` (insert overwrites it): independent lookups whose cache misses overlap,
+    // where the insertions between them would chain each through the list stores.
+    for (std::size_t i = 0; i + 1 < n; ++i) level[i] = rank_of(sym[i], sym[i + 1]);
     for (std::size_t i = 0; i + 1 < n; ++i) {
       next[i] = static_cast<std::uint32_t>(i + 1);
       prev[i + 1] = static_cast<std::uint32_t>(i);
-      insert(static_cast<std::uint32_t>(i), rank_of(sym[i], sym[i + 1]));
+      insert(static_cast<std::uint32_t>(i), level[i]);
     }
     next[n - 1] = none;
     prev[0] = none;
@@ -1364,6 +1367,10 @@ class bpe_trainer {
   /// then queues the pairs that gained an occurrence (HF drains `where_to_update` into the queue).
   void apply(std::uint32_t set, std::uint32_t p, token_id l, token_id r, token_id id) {
     ++stamp_;
+    if (left_pairs_.size() < static_cast<std::size_t>(vocab_.size())) {
+      left_pairs_.resize(static_cast<std::size_t>(vocab_.size()));
+      right_pairs_.resize(static_cast<std::size_t>(vocab_.size()));
+    }
     sets_.for_each(set, [&](std::uint32_t w) { word_mark_[w] = stamp_; });
     sets_.release(set);
     // Collect the live occurrences in marked words; keep the ones in other words (a later entry for this pair may
@@ -1385,7 +1392,7 @@ class bpe_trainer {
         if (!is_pair_at(g, l, r)) continue;
         const std::uint32_t w = word_of(g);
         if (word_mark_[w] == stamp_)
-          hits_.push_back({g, w});
+          hits_.push_back(g);
         else
           list[keep++] = g;
       }
@@ -1393,13 +1400,17 @@ class bpe_trainer {
     where.truncate(keep);
     // Left to right within each word, as HF's scan; positions never move, so position order is that order.
     if (!std::is_sorted(hits_.begin(), hits_.end())) std::sort(hits_.begin(), hits_.end());
+    std::uint32_t w = 0;
     for (std::size_t k = 0; k < hits_.size(); ++k) {
       if (k + lookahead < hits_.size()) {
-        const std::uint32_t ahead = hits_[k + lookahead].first;
+        const std::uint32_t ahead = hits_[k + lookahead];
         prefetch(&nodes_[ahead]);
         if (ahead > 0) prefetch(&nodes_[ahead - 1]);
       }
-      const auto [g, w] = hits_[k];
+      const std::uint32_t g = hits_[k];
+      // the word again (not stored with the hit, which would double the largest buffer of the first merges);
+      // consecutive hits are mostly in the same word
+      if (g >= word_begin_[w + 1] || g < word_begin_[w]) w = word_of(g);
       // HF's scan resumes after the new symbol, so in "aaa" the (a, a) at 1 is gone once 0 merged: re-check
       if (is_pair_at(g, l, r)) merge_at(g, w, id, p, l, r);
     }
@@ -1442,7 +1453,7 @@ class bpe_trainer {
         if (!is_pair_at(g, l, r)) continue;
         const std::uint32_t w = word_of(g);
         if (word_mark_[w] == stamp_)
-          hits[hit++] = {g, w};
+          hits[hit++] = g;
         else
           list[keep++] = g;
       }
@@ -1476,8 +1487,12 @@ class bpe_trainer {
     const std::size_t new_len = vocab_.length(id);
     if (before != none) {
       const token_id a = sym(before);
-      lose(a, l, c);
-      if (vocab_.length(a) + new_len < max_len) gain(a, id, before, w, c);
+      neighbour_pairs& e = neighbour(left_pairs_, a, bpe_pair_key(a, l));
+      lose(e.lost, c);
+      if (vocab_.length(a) + new_len < max_len) {
+        if (e.gained == none) e.gained = find_or_add_pair(bpe_pair_key(a, id));
+        gain(e.gained, before, w, c);
+      }
     }
     nodes_[g] = Nodes::live(id, g, after);
     Nodes::absorb(nodes_[h]);
@@ -1485,23 +1500,40 @@ class bpe_trainer {
       // back link: the absorbed position ending the new span points at its start
       Nodes::set_back(nodes_[after - 1], after - 1, g);
       const token_id b = sym(after);
-      lose(r, b, c);
-      if (new_len + vocab_.length(b) < max_len) gain(id, b, g, w, c);
+      neighbour_pairs& e = neighbour(right_pairs_, b, bpe_pair_key(r, b));
+      lose(e.lost, c);
+      if (new_len + vocab_.length(b) < max_len) {
+        if (e.gained == none) e.gained = find_or_add_pair(bpe_pair_key(id, b));
+        gain(e.gained, g, w, c);
+      }
     }
   }
 
-  void lose(token_id a, token_id b, std::int64_t c) {
-    const std::uint32_t q = find_pair(bpe_pair_key(a, b));
+  /// The pairs one step's merges change next to neighbour token t: (t, l) and (t, id) on the left, (r, t) and
+  /// (id, t) on the right. They depend on t alone, and a step meets few distinct neighbours, so their ids are
+  /// looked up once per step and neighbour instead of hashing into the (cache-cold) pair index at every merge.
+  struct neighbour_pairs {
+    std::uint32_t stamp = 0;  // the step the ids belong to
+    std::uint32_t lost;       // the pair that loses the adjacency, none when untracked (never becomes tracked)
+    std::uint32_t gained;     // the pair that gains it, none until first needed (created then)
+  };
+  neighbour_pairs& neighbour(std::vector<neighbour_pairs>& cache, token_id t, std::uint64_t lost_key) {
+    neighbour_pairs& e = cache[static_cast<std::size_t>(t)];
+    if (e.stamp != stamp_) e = {stamp_, find_pair(lost_key), none};
+    return e;
+  }
+
+  void lose(std::uint32_t q, std::int64_t c) {
     if (q == none) return;  // an untracked pair (over the length limit): its count is never read
     pair_state& qs = pairs_[q];
     qs.count -= c;
+    // No compaction here: a loss never grows the list, and compacting lists that only shrink was a tenth of the
+    // training time (a scan of scattered nodes). Their stale positions go when the pair is merged (apply), or when
+    // it gains again (gain), so the memory stays bounded by the positions ever listed.
     --qs.where.live;
-    // drop stale positions once they are most of the list, so lists of pairs that stop growing shrink too
-    if (qs.where.size() > 2 * std::size_t{qs.where.live} + 16) compact(qs);
   }
 
-  void gain(token_id a, token_id b, std::uint32_t pos, std::uint32_t w, std::int64_t c) {
-    const std::uint32_t q = find_or_add_pair(bpe_pair_key(a, b));
+  void gain(std::uint32_t q, std::uint32_t pos, std::uint32_t w, std::int64_t c) {
     pair_state& qs = pairs_[q];
     qs.count += c;
     ++qs.where.live;
@@ -1614,7 +1646,8 @@ class bpe_trainer {
   bpe_big_vector<node> nodes_;
   std::vector<std::uint32_t> block_word_;  // word holding position b·block (the last word past the end)
   std::vector<std::uint32_t> word_mark_;
-  std::uint32_t stamp_ = 0;
+  std::uint32_t stamp_ = 0;  // the merge step, for word_mark_ and the neighbour caches
+  std::vector<neighbour_pairs> left_pairs_, right_pairs_;  // by neighbour token id
   pair_store pairs_;
   // pair key -> pair id: open addressing over the ids alone (the key is in the pair state), a third of a table
   // that also stores keys; linear probing, power-of-two capacity, load at most 1/2
@@ -1630,7 +1663,7 @@ class bpe_trainer {
   // below this many listed positions a merge's scan is not worth starting threads for (~100 us per step)
   static constexpr std::uint32_t parallel_scan = std::uint32_t{1} << 17;
   unsigned scan_threads_ = 1;
-  bpe_big_vector<std::pair<std::uint32_t, std::uint32_t>> hits_;  // (position, word) of the merges of one step
+  bpe_big_vector<std::uint32_t> hits_;  // positions of the merges of one step
 };
 
 /// Picks the node layout (narrow when every id and word length fits) and runs the trainer.

@@ -188,11 +188,13 @@ void BM_DecodeBatch(benchmark::State& state) {
   set_rates(state, c.size(), inputs<Case>()[0].size());
 }
 
-// Dataset-level fit of FAST on range(0) threads (normalize, DCT, round, BPE training).
-void BM_FastFit(benchmark::State& state) {
+// Dataset-level fit on range(0) threads (normalize, chunk — Stable-FAST calibrates and grows its windows —, DCT,
+// round, BPE training).
+template <class Make>
+void fit_bench(benchmark::State& state, Make make) {
   const auto threads = static_cast<unsigned>(state.range(0));
   for (auto _ : state) {
-    auto t = fast_case::make();
+    auto t = make();
     t.fit(episodes(), {.threads = threads});
     benchmark::DoNotOptimize(t.vocab_size());
   }
@@ -200,6 +202,10 @@ void BM_FastFit(benchmark::State& state) {
   for (const auto& ep : episodes()) steps += ep.rows();
   state.counters["steps/s"] = benchmark::Counter(static_cast<double>(steps) * static_cast<double>(state.iterations()),
                                                  benchmark::Counter::kIsRate);
+}
+void BM_FastFit(benchmark::State& state) { fit_bench(state, fast_case::make); }
+void BM_StableFastFit(benchmark::State& state) {
+  fit_bench(state, [] { return acttok::make_stable_fast({}); });
 }
 
 // ---- VQ nearest-code search ---------------------------------------------------------------------------------------
@@ -234,4 +240,5 @@ BENCHMARK_TEMPLATE(BM_Decode, fourier_case);
 BENCHMARK_TEMPLATE(BM_Encode, bspline_case);
 BENCHMARK_TEMPLATE(BM_Decode, bspline_case);
 BENCHMARK(BM_FastFit)->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StableFastFit)->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VqNearest)->Arg(1)->Arg(256)->Arg(4096)->ArgName("N");

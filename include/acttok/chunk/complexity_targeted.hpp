@@ -682,41 +682,49 @@ class dct_window_counter {
     const dct_length_geometry& geo = *g.geometry;
     const double grow = 1.0 + 4.0 * unit_roundoff;
 
-    // Fold every window and set up its energies (one lane per start and dimension).
+    // Fold every window and set up its energies (one lane per start and dimension). Restrict-qualified pointers:
+    // the buffers never overlap, and the dimension loops vectorize only when the compiler knows it.
+    const double* __restrict m0 = margin_.data();
+    const double* __restrict m1 = m0 + d;
+    const double* __restrict m2 = m0 + 2 * d;
     for (index b = 0; b < nb; ++b) {
       const index t = starts[static_cast<std::size_t>(b)];
       ACTTOK_ASSERT(t >= 0 && t + h <= rows_);
-      double* sl = s + b * d;
-      double* dl = df + b * d;
       for (index n = 0; n < hd; ++n) {
-        const double* lo = x + (t + n) * d;
-        const double* hi = x + (t + h - 1 - n) * d;
+        const double* __restrict lo = x + (t + n) * d;
+        const double* __restrict hi = x + (t + h - 1 - n) * d;
+        double* __restrict sl = s + n * lanes + b * d;
+        double* __restrict dl = df + n * lanes + b * d;
         for (index c = 0; c < d; ++c) {
-          sl[n * lanes + c] = lo[c] + hi[c];
-          dl[n * lanes + c] = lo[c] - hi[c];
+          sl[c] = lo[c] + hi[c];
+          dl[c] = lo[c] - hi[c];
         }
       }
       if (h % 2 != 0) {
-        const double* mid = x + (t + hd) * d;
-        for (index c = 0; c < d; ++c) sl[hd * lanes + c] = mid[c];
+        const double* __restrict mid = x + (t + hd) * d;
+        double* __restrict sl = s + hd * lanes + b * d;
+        for (index c = 0; c < d; ++c) sl[c] = mid[c];
       }
-      const double* q_a = p0_.data() + t * d;
-      const double* q_b = p0_.data() + (t + h) * d;
-      for (index c = 0; c < d; ++c) r0[b * d + c] = std::max(q_b[c] - q_a[c], 0.0) + margin(0, c) + term;
+      double* __restrict e0 = r0 + b * d;
+      double* __restrict e1 = r1 + b * d;
+      double* __restrict e2 = r2 + b * d;
+      const double* __restrict q_a = p0_.data() + t * d;
+      const double* __restrict q_b = p0_.data() + (t + h) * d;
+      for (index c = 0; c < d; ++c) e0[c] = std::max(q_b[c] - q_a[c], 0.0) + m0[c] + term;
       if (h >= 2) {
-        const double* a1 = p1_.data() + t * d;
-        const double* b1 = p1_.data() + (t + h - 1) * d;
-        const double* a2 = p2_.data() + t * d;
-        const double* b2 = p2_.data() + (t + h - 2) * d;
-        const double* xf = x + t * d;
-        const double* xe = x + (t + h - 2) * d;
+        const double* __restrict a1 = p1_.data() + t * d;
+        const double* __restrict b1 = p1_.data() + (t + h - 1) * d;
+        const double* __restrict a2 = p2_.data() + t * d;
+        const double* __restrict b2 = p2_.data() + (t + h - 2) * d;
+        const double* __restrict xf = x + t * d;
+        const double* __restrict xe = x + (t + h - 2) * d;
         for (index c = 0; c < d; ++c) {
           const double first = xf[d + c] - xf[c], end = xe[d + c] - xe[c];
-          r1[b * d + c] = std::max(b1[c] - a1[c], 0.0) + margin(1, c) + term;
-          r2[b * d + c] = (first * first + end * end) * grow + std::max(b2[c] - a2[c], 0.0) + margin(2, c) + term;
+          e1[c] = std::max(b1[c] - a1[c], 0.0) + m1[c] + term;
+          e2[c] = (first * first + end * end) * grow + std::max(b2[c] - a2[c], 0.0) + m2[c] + term;
         }
       } else {
-        for (index c = 0; c < d; ++c) r1[b * d + c] = r2[b * d + c] = 0.0;  // no row beyond the mean
+        for (index c = 0; c < d; ++c) e1[c] = e2[c] = 0.0;  // no row beyond the mean
       }
       active[b] = b;
     }
@@ -752,15 +760,15 @@ class dct_window_counter {
       for (index a = 0; a < na; ++a) {
         const index b = active[a];
         const index base = a * d;
-        double sure = 0, unsure = 0;
-        std::int32_t rest = 0;
+        // Whole numbers: summed as integers, which vectorizes (a double sum keeps its order)
+        std::int32_t sure = 0, unsure = 0, rest = 0;
         for (index c = 0; c < d; ++c) {
-          sure += nz[base + c];
-          unsure += doubt[base + c];
+          sure += static_cast<std::int32_t>(nz[base + c]);
+          unsure += static_cast<std::int32_t>(doubt[base + c]);
           rest += tail[base + c];
         }
         batch_count& o = out[static_cast<std::size_t>(b)];
-        o.lo = static_cast<index>(sure);
+        o.lo = sure;
         o.hi = o.lo + rest;
         o.unsure = unsure > 0;
         if (o.unsure || rest == 0 || static_cast<double>(o.hi) < target) continue;  // decided
@@ -899,8 +907,15 @@ template <class F>
   const index batch = std::max<index>(1, 256 / counter.dims());
   thread_local std::vector<index> ts;
   thread_local std::vector<dct_window_counter::batch_count> counts;
+  // Starts that reached C at h whose tie rule needs count(h − 1) exactly: (position, count(h)), counted together.
+  thread_local std::vector<std::pair<index, index>> recount;
+  // Strict <: on a tie, H − 1 (the shorter chunk) wins, Algorithm 1 line 29 (as targeted_length).
+  const auto keep_longer = [target](index current, index previous) {
+    return std::abs(static_cast<double>(current) - target) < std::abs(static_cast<double>(previous) - target);
+  };
   for (index h = 1; h <= longest; ++h) {
     const std::vector<index>& here = bucket[static_cast<std::size_t>(h)];
+    recount.clear();
     for (std::size_t first = 0; first < here.size(); first += static_cast<std::size_t>(batch)) {
       const std::size_t last = std::min(here.size(), first + static_cast<std::size_t>(batch));
       ts.clear();
@@ -923,16 +938,23 @@ template <class F>
           continue;
         }
         ACTTOK_ASSERT(c.lo == c.hi);  // count_batch goes on until a window is below C or exact
-        const double current = static_cast<double>(c.lo);
-        // Strict <: on a tie, H − 1 (the shorter chunk) wins, Algorithm 1 line 29 (as targeted_length).
-        const auto keep_with = [&](index previous) {
-          return std::abs(current - target) < std::abs(static_cast<double>(previous) - target);
-        };
-        bool keep = false;
-        if (keep_with(prev_hi[i])) keep = true;         // true for every count(H − 1) ≤ hi
-        else if (!keep_with(prev_lo[i])) keep = false;  // false for every count(H − 1) ≥ lo
-        else keep = keep_with(static_cast<index>(measure(counter.view(t, h - 1))));  // h ≥ 2: count(0) is exact
-        out[i].length = keep ? h : std::max<index>(h - 1, 1);
+        if (keep_longer(c.lo, prev_hi[i])) out[i].length = h;                             // for every count(H − 1) ≤ hi
+        else if (!keep_longer(c.lo, prev_lo[i])) out[i].length = std::max<index>(h - 1, 1);  // for every one ≥ lo
+        else recount.emplace_back(static_cast<index>(i), c.lo);  // h ≥ 2: count(0) is exact
+      }
+    }
+    // The straddling brackets: count(h − 1) exactly, all such starts at once (target 0: every count exact or unsure).
+    for (std::size_t first = 0; first < recount.size(); first += static_cast<std::size_t>(batch)) {
+      const std::size_t last = std::min(recount.size(), first + static_cast<std::size_t>(batch));
+      ts.clear();
+      for (std::size_t j = first; j < last; ++j) ts.push_back(starts[static_cast<std::size_t>(recount[j].first)]);
+      counts.assign(ts.size(), {});
+      counter.count_batch(h - 1, ts, 0.0, counts);
+      for (std::size_t j = first; j < last; ++j) {
+        const auto [i, current] = recount[j];
+        const auto& c = counts[j - first];
+        const index previous = c.unsure ? static_cast<index>(measure(counter.view(ts[j - first], h - 1))) : c.lo;
+        out[static_cast<std::size_t>(i)].length = keep_longer(current, previous) ? h : h - 1;
       }
     }
   }

@@ -4,10 +4,18 @@
 #include <doctest/doctest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstring>
 #include <string>
 #include <thread>
 #include <vector>
+
+#if defined(__unix__) && !defined(__SANITIZE_THREAD__)
+#include <csignal>
+#include <sys/wait.h>
+#include <unistd.h>
+#define ACTTOK_TEST_FORK 1
+#endif
 
 #include "../support/walks.hpp"
 #include "acttok/any_tokenizer.hpp"
@@ -236,3 +244,26 @@ TEST_CASE("parallel_for nested in parallel_for, and called from many threads at 
   });
   CHECK(mismatches.load() == 0);
 }
+
+#ifdef ACTTOK_TEST_FORK
+// (Not under ThreadSanitizer, which does not support a multi-threaded parent's child.)
+TEST_CASE("a child process made by fork() runs parallel_for on its own thread instead of waiting for the parent's") {
+  REQUIRE(visits(100, 2) == std::vector<int>(100, 1));  // the pool's workers are started in the parent
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0) _exit(visits(1000, 2) == std::vector<int>(1000, 1) ? 0 : 1);
+  int status = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (waitpid(child, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(child, SIGKILL);
+      waitpid(child, &status, 0);
+      FAIL("the child's parallel_for did not finish within 20 s");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  CHECK(visits(100, 2) == std::vector<int>(100, 1));  // and the parent's pool still works
+}
+#endif

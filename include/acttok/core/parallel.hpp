@@ -13,6 +13,13 @@
 #include <type_traits>
 #include <vector>
 
+#if defined(__unix__) || defined(__APPLE__)
+#include <unistd.h>
+#define ACTTOK_POOL_FORK_AWARE 1
+#else
+#define ACTTOK_POOL_FORK_AWARE 0
+#endif
+
 namespace acttok::detail {
 
 /// Worker count for `requested` threads: 0 means all hardware threads; never more than the items.
@@ -25,7 +32,8 @@ namespace acttok::detail {
 /// instead of a thread start per worker, so batches of a millisecond and the several parallel steps of a small fit
 /// still gain from more cores. One job runs at a time; a job submitted while another runs, or from inside a job,
 /// runs on the submitting thread alone (correct, only not parallel), so nesting and concurrent callers never
-/// deadlock.
+/// deadlock. A child process made by fork() has none of the workers: its jobs run on the calling thread (a
+/// DataLoader-style worker process keeps working instead of waiting forever).
 class thread_pool {
  public:
   /// Largest number of threads one job may use (the caller included).
@@ -44,7 +52,7 @@ class thread_pool {
     if (tasks == 0) return;
     const unsigned want = std::min(worker_count(threads, tasks), max_threads);
     std::unique_lock dispatch(dispatch_, std::defer_lock);
-    if (want <= 1 || inside_job() || !dispatch.try_lock()) {
+    if (want <= 1 || inside_job() || forked() || !dispatch.try_lock()) {
       const job_scope scope;
       for (std::size_t i = 0; i < tasks; ++i) task(i);
       return;
@@ -80,6 +88,10 @@ class thread_pool {
   thread_pool& operator=(const thread_pool&) = delete;
 
   ~thread_pool() {
+    if (forked()) {  // the workers are the parent's: nothing to join; their handles must not be destroyed
+      new std::vector<std::thread>(std::move(workers_));  // NOLINT: deliberately leaked at exit
+      return;
+    }
     {
       const std::lock_guard lock(state_);
       stop_ = true;
@@ -90,6 +102,14 @@ class thread_pool {
 
  private:
   thread_pool() = default;
+
+  [[nodiscard]] bool forked() const noexcept {
+#if ACTTOK_POOL_FORK_AWARE
+    return ::getpid() != owner_;
+#else
+    return false;
+#endif
+  }
 
   struct job {
     std::size_t tasks = 0;
@@ -150,6 +170,9 @@ class thread_pool {
   std::uint64_t generation_ = 0;
   job* job_ = nullptr;
   bool stop_ = false;
+#if ACTTOK_POOL_FORK_AWARE
+  pid_t owner_ = ::getpid();  // the process whose threads these are
+#endif
 };
 
 /// Calls fn(i) for i in [0, n) on up to `threads` threads (0 = all hardware threads) of the shared pool, in blocks
@@ -170,3 +193,5 @@ void parallel_for(std::size_t n, unsigned threads, F&& fn) {
 }
 
 }  // namespace acttok::detail
+
+#undef ACTTOK_POOL_FORK_AWARE

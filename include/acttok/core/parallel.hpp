@@ -89,7 +89,8 @@ class thread_pool {
 
   ~thread_pool() {
     if (forked()) {  // the workers are the parent's: nothing to join; their handles must not be destroyed
-      new std::vector<std::thread>(std::move(workers_));  // NOLINT: deliberately leaked at exit
+      static auto* parked = new std::vector<std::thread>();  // kept reachable, never destroyed
+      *parked = std::move(workers_);
       return;
     }
     {

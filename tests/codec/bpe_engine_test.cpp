@@ -337,6 +337,28 @@ TEST_CASE("bpe engine: encode of long sequences matches the slow reference") {
   }
 }
 
+TEST_CASE("bpe engine: encode equals the heap path with and without the dense table of base pairs") {
+  // Alphabet 300 keeps the dense base-pair table (300² entries); 400 is past its limit, so the first ranks are
+  // hashed. Walks over the upper ids, so the large alphabet's pairs really occur; lengths 2 and 3 take encode_short.
+  std::mt19937 rng(97531);
+  for (const token_id alphabet : {300, 400}) {
+    const auto train = walk_words(rng, 100, 400, alphabet - 20, alphabet - 1);
+    const auto model = acttok::detail::train_bpe(train, alphabet, bpe_train_options{alphabet + 300});
+    REQUIRE(model.rank_monotone());
+    for (int length : {2, 3, 4, 50, 400}) {
+      for (const auto& w : walk_words(rng, 20, length, alphabet - 10, alphabet - 1)) {
+        std::vector<token_id> automatic, heap;
+        model.encode(w.symbols, automatic);
+        model.encode(w.symbols, heap, bpe_model::encode_path::by_heap);
+        CAPTURE(alphabet);
+        CAPTURE(length);
+        REQUIRE(automatic == heap);
+        REQUIRE(automatic == slow_encode(model.merges(), w.symbols));
+      }
+    }
+  }
+}
+
 TEST_CASE("bpe engine: the rank-level path equals the heap path and the slow reference") {
   // Random merge lists re-create tokens (merge results that already exist), which can make a model non-monotone;
   // trained models on runs exercise left == right levels (a a a ...). Both paths must agree with the reference.

@@ -353,6 +353,7 @@ class bpe_model {
     }
     monotone_ = ranks_are_monotone();
     build_packed_ranks();
+    build_base_ranks();
   }
 
   [[nodiscard]] std::int32_t alphabet_size() const noexcept { return alphabet_size_; }
@@ -427,10 +428,17 @@ class bpe_model {
   /// over ranks; each level lists its candidate positions (stale ones, whose pair has changed since, are skipped:
   /// a position's pair only grows, so it never becomes the same pair again). O(n) merges plus the bitmap scan.
   void encode_by_level(std::span<const token_id> base, std::vector<token_id>& out) const {
-    if (!packed_ranks_.empty())
-      encode_by_level(base, out, [this](token_id l, token_id r) noexcept { return packed_rank(l, r); });
-    else
+    if (!packed_ranks_.empty()) {
+      // the table's fields as locals: the list stores (uint32) could alias the members and force reloads
+      const std::uint64_t* const table = packed_ranks_.data();
+      const int shift = packed_shift_;
+      const std::uint32_t seed = packed_seed_;
+      encode_by_level(base, out, [table, shift, seed](token_id l, token_id r) noexcept {
+        return packed_rank(table, shift, seed, l, r);
+      });
+    } else {
       encode_by_level(base, out, [this](token_id l, token_id r) noexcept { return rank(l, r); });
+    }
   }
 
   template <class RankOf>
@@ -485,7 +493,16 @@ class bpe_model {
     };
     // The initial ranks first, into `level` (insert overwrites it): independent lookups whose cache misses overlap,
     // where the insertions between them would chain each through the list stores.
-    for (std::size_t i = 0; i + 1 < n; ++i) level[i] = rank_of(sym[i], sym[i + 1]);
+    if (!base_ranks_.empty()) {
+      const std::uint16_t* const dense = base_ranks_.data();
+      const auto row = static_cast<std::size_t>(alphabet_size_);
+      for (std::size_t i = 0; i + 1 < n; ++i) {
+        const std::size_t cell = static_cast<std::size_t>(sym[i]) * row + static_cast<std::size_t>(sym[i + 1]);
+        level[i] = widen_base_rank(dense[cell]);
+      }
+    } else {
+      for (std::size_t i = 0; i + 1 < n; ++i) level[i] = rank_of(sym[i], sym[i + 1]);
+    }
     for (std::size_t i = 0; i + 1 < n; ++i) {
       next[i] = static_cast<std::uint32_t>(i + 1);
       prev[i + 1] = static_cast<std::uint32_t>(i);
@@ -558,7 +575,7 @@ class bpe_model {
     constexpr std::uint32_t npos = bpe_pair_table::npos;
     const auto result = [&](std::uint32_t r) { return merges_[r].result; };
     if (base.size() == 2) {
-      const std::uint32_t r = rank(base[0], base[1]);
+      const std::uint32_t r = base_rank(base[0], base[1]);
       if (r == npos) {
         out.insert(out.end(), base.begin(), base.end());
       } else {
@@ -566,7 +583,7 @@ class bpe_model {
       }
       return;
     }
-    const std::uint32_t r0 = rank(base[0], base[1]), r1 = rank(base[1], base[2]);
+    const std::uint32_t r0 = base_rank(base[0], base[1]), r1 = base_rank(base[1], base[2]);
     if (r0 == npos && r1 == npos) {
       out.insert(out.end(), base.begin(), base.end());
     } else if (r0 <= r1) {
@@ -725,13 +742,18 @@ class bpe_model {
   // a cuckoo table, at most a quarter full. A key sits in one of its two slots, so a lookup is two loads and two
   // selects without a branch: most lookups are misses, and hit or miss is close to random.
   static constexpr std::uint32_t packed_empty = std::numeric_limits<std::uint32_t>::max();
-  [[nodiscard]] std::uint32_t packed_slot(std::uint32_t key, int which) const noexcept {
-    const std::uint32_t h = key * (which == 0 ? 0x9E3779B1U : 0x85EBCA77U) + (which == 0 ? 0U : packed_seed_);
-    return (h ^ (h >> 15)) >> packed_shift_;
+  [[nodiscard]] static std::uint32_t packed_slot(std::uint32_t key, int which, int shift,
+                                                 std::uint32_t seed) noexcept {
+    const std::uint32_t h = key * (which == 0 ? 0x9E3779B1U : 0x85EBCA77U) + (which == 0 ? 0U : seed);
+    return (h ^ (h >> 15)) >> shift;
   }
-  [[nodiscard]] std::uint32_t packed_rank(token_id l, token_id r) const noexcept {
+  [[nodiscard]] std::uint32_t packed_slot(std::uint32_t key, int which) const noexcept {
+    return packed_slot(key, which, packed_shift_, packed_seed_);
+  }
+  [[nodiscard]] static std::uint32_t packed_rank(const std::uint64_t* table, int shift, std::uint32_t seed, token_id l,
+                                                 token_id r) noexcept {
     const std::uint32_t key = (static_cast<std::uint32_t>(l) << 16) | static_cast<std::uint32_t>(r);
-    const std::uint64_t a = packed_ranks_[packed_slot(key, 0)], b = packed_ranks_[packed_slot(key, 1)];
+    const std::uint64_t a = table[packed_slot(key, 0, shift, seed)], b = table[packed_slot(key, 1, shift, seed)];
     std::uint32_t out = bpe_pair_table::npos;
     out = static_cast<std::uint32_t>(a >> 32) == key ? static_cast<std::uint32_t>(a) : out;
     out = static_cast<std::uint32_t>(b >> 32) == key ? static_cast<std::uint32_t>(b) : out;
@@ -774,6 +796,32 @@ class bpe_model {
     return true;
   }
 
+  // Pair -> rank of two base ids, dense (row = left), for the first lookups of encode: every pair of the input is
+  // one, and a single load of a small table beats hashing. Only for small alphabets and merge lists (the table
+  // stays within 256 KiB at 16 bits a rank; base_none is npos).
+  static constexpr std::uint16_t base_none = std::numeric_limits<std::uint16_t>::max();
+  static constexpr std::size_t max_base_ranks = std::size_t{1} << 17;
+  [[nodiscard]] static std::uint32_t widen_base_rank(std::uint16_t r) noexcept {
+    return r == base_none ? bpe_pair_table::npos : std::uint32_t{r};
+  }
+  [[nodiscard]] std::uint32_t base_rank(token_id l, token_id r) const noexcept {
+    if (base_ranks_.empty()) return rank(l, r);
+    return widen_base_rank(base_ranks_[static_cast<std::size_t>(l) * static_cast<std::size_t>(alphabet_size_) +
+                                      static_cast<std::size_t>(r)]);
+  }
+  void build_base_ranks() {
+    base_ranks_.clear();
+    const auto a = static_cast<std::size_t>(alphabet_size_);
+    if (a * a > max_base_ranks || merges_.size() >= base_none) return;
+    base_ranks_.assign(a * a, base_none);
+    for (std::size_t i = 0; i < merges_.size(); ++i) {
+      const bpe_merge m = merges_[i];
+      if (m.left < alphabet_size_ && m.right < alphabet_size_)  // a duplicate pair: the later entry wins
+        base_ranks_[static_cast<std::size_t>(m.left) * a + static_cast<std::size_t>(m.right)] =
+            static_cast<std::uint16_t>(i);
+    }
+  }
+
   // Effective merges only (a pair's last entry): merge i is monotone when its result's first use as the left or
   // right of an effective merge comes after i. A result re-created by a later merge can break it.
   [[nodiscard]] bool ranks_are_monotone() const {
@@ -800,6 +848,7 @@ class bpe_model {
   bpe_pair_table ranks_;  // pair -> rank of its last entry
   bool monotone_ = true;
   std::vector<std::uint64_t> packed_ranks_;  // empty when some id needs more than 16 bits
+  std::vector<std::uint16_t> base_ranks_;    // empty when the alphabet or the merge list is too large
   int packed_shift_ = 32;
   std::uint32_t packed_seed_ = 0;
 };

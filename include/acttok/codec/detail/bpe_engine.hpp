@@ -566,7 +566,17 @@ class bpe_model {
     }
     bits[spare_word] = 0;
     sc.dirty = false;
-    for (std::uint32_t i = 0; i != none; i = next[i]) out.push_back(sym[i]);
+    // The survivors in position order: a linear pass without branches (absorbed positions hold -1), instead of
+    // following `next` one dependent load at a time.
+    const std::size_t at = out.size();
+    out.resize(at + n);
+    token_id* const o = out.data() + at;
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      o[kept] = sym[i];
+      kept += sym[i] >= 0 ? 1 : 0;
+    }
+    out.resize(at + kept);
   }
 
   /// Two or three base ids (any merge list): the lowest-ranked pair first (the left one on a tie: both are then

@@ -639,8 +639,8 @@ class dct_window_counter {
     return g;
   }
 
-  // Rows per block grow 2, 4, 8, … up to this (even): few checks while most windows stop early, then longer
-  // products for the windows that need most rows.
+  // Rows per block double from the first block up to this (even): few checks while most windows stop early, then
+  // longer products for the windows that need most rows.
   static constexpr index max_block = 16;
   // Lanes are padded to a multiple of 8 doubles (one AVX-512 vector, two AVX2, four SSE2).
   static constexpr index lane_pad = 8;
@@ -738,7 +738,11 @@ class dct_window_counter {
     index na = nb;      // active starts, packed at lanes [0, na·d)
     index width = lanes;
     index k = 0;        // rows [0, k) are done for every active lane
-    index block = 2;
+    // The first block: about the rows per dimension of a window at the target, plus two (a block that stops most
+    // windows saves a round of decisions; a longer one wastes products). The schedule changes only the brackets of
+    // windows below the target, never an exact count.
+    const auto rows_at_target = static_cast<index>(std::ceil(target / static_cast<double>(2 * d)));
+    index block = target > 0 ? std::clamp<index>(2 * rows_at_target + 2, 2, max_block) : 4;
     const double scale = scale_, err = g.err, hi_cut = g.decide_hi, lo_cut = g.decide_lo;
     while (true) {
       const index end = std::min(k + block, h);

@@ -91,12 +91,12 @@ enum class chunk_starts {
 /// (detail::dct_window_counter::count_batch). A coefficient too close to a rounding boundary to decide is
 /// recounted by the measure. Buffers live on in the thread (no allocation per episode beyond the result). The
 /// windows are identical to the literal algorithm's (`detail::naive_targeted_windows`, which any other measure
-/// uses); bench_chunking measures both: 1.8–4.2× on pusht, robosuite_panda_osc and unitree_g1 at levels 1–4,
-/// 0.7–1.3× on the 10-row, one-start episodes of bridge_octo_debug, where fixed costs per episode dominate (one
-/// run, AVX-512, load 5.9 on 2 cores; not the 10× asked for in issue 4). What bounds it: the lengths between the
-/// provable skip (about half the crossing length) and the crossing have counts within a factor 2 of C, which the
-/// energy bounds do not separate from C, so their low-frequency rows must be computed: about 30 lengths × 7 rows
-/// per start at levels 3–4, against the literal algorithm's 50 full DCTs.
+/// uses); bench_chunking times three ways on the shared datasets at levels 1–4 (bench/RESULTS.md): against the
+/// literal algorithm with every window's DCT planned afresh, 11–62× on pusht, 8.8–32× on robosuite, 4.1–14× on
+/// unitree_g1, 2.5–19× on the 10-step episodes of bridge_octo_debug; against the same algorithm on dct2's cached
+/// plans, 0.85–5.8× (session 3, one run, load 2.8). What bounds it: the lengths between the provable skip (40–83% of
+/// the crossing length) and the crossing have counts within a factor 2 of C, which the energy bounds do not separate
+/// from C, so their low-frequency rows must be computed; at levels 1–2 a fixed cost per start remains.
 /// @see Stable-FAST (papers/stable-fast.txt) §4, Algorithm 1, Appendix D
 class complexity_targeted_chunker {
  public:

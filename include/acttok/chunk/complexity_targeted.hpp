@@ -581,6 +581,19 @@ class dct_window_counter {
   /// [decide_lo, decide_hi] and marks the window unsure inside.
   void count_batch(index h, std::span<const index> starts, double target, std::span<batch_count> out) {
     ACTTOK_ASSERT(h >= 1 && out.size() >= starts.size());
+    // As many starts at a time as fill about 256 lanes (the scratch then stays in the L2 cache).
+    const auto batch = static_cast<std::size_t>(std::max<index>(1, 256 / d_));
+    for (std::size_t first = 0; first < starts.size(); first += batch) {
+      const std::size_t size = std::min(batch, starts.size() - first);
+      count_lanes(h, starts.subspan(first, size), target, out.subspan(first, size));
+    }
+  }
+
+  static constexpr double unit_roundoff = std::numeric_limits<double>::epsilon() / 2;
+
+ private:
+  // count_batch for starts that fit in the lanes of one pass.
+  void count_lanes(index h, std::span<const index> starts, double target, std::span<batch_count> out) {
     const length_info& g = info(h);
     const index nb = static_cast<index>(starts.size());
     if (nb == 0) return;
@@ -604,9 +617,6 @@ class dct_window_counter {
     count_batch_impl<2, 16>(g, h, starts, target, out);
   }
 
-  static constexpr double unit_roundoff = std::numeric_limits<double>::epsilon() / 2;
-
- private:
   // What depends on the window length for this episode's max|x| (scalars; the geometry is shared).
   struct length_info {
     bool ready = false;
@@ -907,8 +917,7 @@ template <class F>
     bucket[static_cast<std::size_t>(skip + 1)].push_back(static_cast<index>(i));
   }
 
-  // Counted together: as many starts as fill about 256 lanes (the scratch then stays in the L2 cache).
-  const index batch = std::max<index>(1, 256 / counter.dims());
+  // The starts of one length are counted together (count_batch takes them a lane-full at a time).
   thread_local std::vector<index> ts;
   thread_local std::vector<dct_window_counter::batch_count> counts;
   // Starts that reached C at h whose tie rule needs count(h − 1) exactly: (position, count(h)), counted together.
@@ -920,46 +929,39 @@ template <class F>
   for (index h = 1; h <= longest; ++h) {
     const std::vector<index>& here = bucket[static_cast<std::size_t>(h)];
     recount.clear();
-    for (std::size_t first = 0; first < here.size(); first += static_cast<std::size_t>(batch)) {
-      const std::size_t last = std::min(here.size(), first + static_cast<std::size_t>(batch));
-      ts.clear();
-      for (std::size_t j = first; j < last; ++j) ts.push_back(starts[static_cast<std::size_t>(here[j])]);
-      counts.assign(ts.size(), {});
-      counter.count_batch(h, ts, target, counts);
-      for (std::size_t j = first; j < last; ++j) {
-        const auto i = static_cast<std::size_t>(here[j]);
-        const index t = starts[i];
-        auto c = counts[j - first];
-        if (c.unsure) c.lo = c.hi = static_cast<index>(measure(counter.view(t, h)));
-        if (static_cast<double>(c.hi) < target) {  // below C for certain
-          if (h == longest) {
-            out[i].length = longest;
-          } else {
-            prev_lo[i] = c.lo;
-            prev_hi[i] = c.hi;
-            bucket[static_cast<std::size_t>(h + 1)].push_back(static_cast<index>(i));
-          }
-          continue;
+    ts.clear();
+    for (const index i : here) ts.push_back(starts[static_cast<std::size_t>(i)]);
+    counts.assign(ts.size(), {});
+    counter.count_batch(h, ts, target, counts);
+    for (std::size_t j = 0; j < here.size(); ++j) {
+      const auto i = static_cast<std::size_t>(here[j]);
+      auto c = counts[j];
+      if (c.unsure) c.lo = c.hi = static_cast<index>(measure(counter.view(ts[j], h)));
+      if (static_cast<double>(c.hi) < target) {  // below C for certain
+        if (h == longest) {
+          out[i].length = longest;
+        } else {
+          prev_lo[i] = c.lo;
+          prev_hi[i] = c.hi;
+          bucket[static_cast<std::size_t>(h + 1)].push_back(static_cast<index>(i));
         }
-        ACTTOK_ASSERT(c.lo == c.hi);  // count_batch goes on until a window is below C or exact
-        if (keep_longer(c.lo, prev_hi[i])) out[i].length = h;                             // for every count(H − 1) ≤ hi
-        else if (!keep_longer(c.lo, prev_lo[i])) out[i].length = std::max<index>(h - 1, 1);  // for every one ≥ lo
-        else recount.emplace_back(static_cast<index>(i), c.lo);  // h ≥ 2: count(0) is exact
+        continue;
       }
+      ACTTOK_ASSERT(c.lo == c.hi);  // count_batch goes on until a window is below C or exact
+      if (keep_longer(c.lo, prev_hi[i])) out[i].length = h;                             // for every count(H − 1) ≤ hi
+      else if (!keep_longer(c.lo, prev_lo[i])) out[i].length = std::max<index>(h - 1, 1);  // for every one ≥ lo
+      else recount.emplace_back(static_cast<index>(i), c.lo);  // h ≥ 2: count(0) is exact
     }
     // The straddling brackets: count(h − 1) exactly, all such starts at once (target 0: every count exact or unsure).
-    for (std::size_t first = 0; first < recount.size(); first += static_cast<std::size_t>(batch)) {
-      const std::size_t last = std::min(recount.size(), first + static_cast<std::size_t>(batch));
-      ts.clear();
-      for (std::size_t j = first; j < last; ++j) ts.push_back(starts[static_cast<std::size_t>(recount[j].first)]);
-      counts.assign(ts.size(), {});
-      counter.count_batch(h - 1, ts, 0.0, counts);
-      for (std::size_t j = first; j < last; ++j) {
-        const auto [i, current] = recount[j];
-        const auto& c = counts[j - first];
-        const index previous = c.unsure ? static_cast<index>(measure(counter.view(ts[j - first], h - 1))) : c.lo;
-        out[static_cast<std::size_t>(i)].length = keep_longer(current, previous) ? h : h - 1;
-      }
+    ts.clear();
+    for (const auto& r : recount) ts.push_back(starts[static_cast<std::size_t>(r.first)]);
+    counts.assign(ts.size(), {});
+    counter.count_batch(h - 1, ts, 0.0, counts);
+    for (std::size_t j = 0; j < recount.size(); ++j) {
+      const auto [i, current] = recount[j];
+      const auto& c = counts[j];
+      const index previous = c.unsure ? static_cast<index>(measure(counter.view(ts[j], h - 1))) : c.lo;
+      out[static_cast<std::size_t>(i)].length = keep_longer(current, previous) ? h : h - 1;
     }
   }
   return out;
@@ -987,12 +989,7 @@ void complexity_targeted_chunker::fit(const dataset<double>& normalized, const F
         std::vector<index> ts;
         for (const window w : ws) ts.push_back(w.start);
         std::vector<detail::dct_window_counter::batch_count> counts(ts.size());
-        const auto batch = static_cast<std::size_t>(std::max<index>(1, 256 / counter.dims()));
-        for (std::size_t first = 0; first < ts.size(); first += batch) {
-          const std::size_t size = std::min(batch, ts.size() - first);
-          counter.count_batch(initial_length_, std::span<const index>(ts).subspan(first, size), 0.0,
-                              std::span(counts).subspan(first, size));
-        }
+        counter.count_batch(initial_length_, ts, 0.0, counts);
         for (std::size_t i = 0; i < ts.size(); ++i) {
           const auto& k = counts[i];
           sums[e] += k.unsure ? static_cast<index>(measure(counter.view(ts[i], initial_length_))) : k.lo;

@@ -331,25 +331,13 @@ class tokenizer {
   }
 
  private:
-  // The (row, dim) of the first non-finite entry, if any: one vectorized allFinite() pass, the position searched
-  // only on failure.
-  template <class M>
-  [[nodiscard]] static std::optional<std::pair<index, index>> first_non_finite(const M& m) {
-    if (m.allFinite()) [[likely]]
-      return std::nullopt;
-    for (index r = 0; r < m.rows(); ++r)
-      for (index c = 0; c < m.cols(); ++c)
-        if (!std::isfinite(m(r, c))) return std::pair{r, c};
-    return std::nullopt;
-  }
-
   template <class M>
   void check_chunk(const M& chunk, const char* where) const {
     if (!fitted_) detail::raise<invalid_input>(where, ": the tokenizer is not fitted (call fit or load first)");
     if (chunk.rows() < 1) detail::raise<invalid_input>(where, ": chunk has 0 rows, expected at least 1");
     if (dims_ > 0 && chunk.cols() != dims_)
       detail::raise<invalid_input>(where, ": chunk has ", chunk.cols(), " dimensions, expected ", dims_, " (fitted)");
-    if (const auto at = first_non_finite(chunk)) [[unlikely]]
+    if (const auto at = detail::first_non_finite(chunk)) [[unlikely]]
       detail::raise<invalid_input>(where, ": chunk row ", at->first, " dim ", at->second, " is ",
                                    chunk(at->first, at->second), ", expected a finite value");
   }
@@ -387,7 +375,7 @@ class tokenizer {
     matrix_d actions = render(coeffs, length);
     // Finite but huge code values (a model's output is untrusted) can overflow the inverse transform or the
     // denormalization: never hand back infinite actions as if they were a trajectory.
-    if (const auto at = first_non_finite(actions)) [[unlikely]]
+    if (const auto at = detail::first_non_finite(actions)) [[unlikely]]
       return fail("tokenizer::decode: the code renders to a non-finite action (", actions(at->first, at->second),
                   " at row ", at->first, ", dim ", at->second,
                   "): its values are beyond what the transform and normalizer can represent");

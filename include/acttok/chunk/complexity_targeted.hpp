@@ -262,11 +262,9 @@ inline void check_targeted_episode(const Eigen::Ref<const matrix_d>& episode, co
   if (episode.rows() < 1 || episode.cols() < 1)
     raise<invalid_input>(where, ": ", name, " is ", episode.rows(), "x", episode.cols(),
                          ", expected at least 1 step and 1 dimension");
-  for (index r = 0; r < episode.rows(); ++r)
-    for (index c = 0; c < episode.cols(); ++c)
-      if (!std::isfinite(episode(r, c))) [[unlikely]]
-        raise<invalid_input>(where, ": ", name, " row ", r, " dim ", c, " is ", episode(r, c),
-                             ", expected a finite value");
+  if (const auto at = first_non_finite(episode)) [[unlikely]]
+    raise<invalid_input>(where, ": ", name, " row ", at->first, " dim ", at->second, " is ",
+                         episode(at->first, at->second), ", expected a finite value");
 }
 
 /// Algorithm 1 Part II for one start, given the complexity of the window [t, t + h) as `count(h)`. `bound(h)` is

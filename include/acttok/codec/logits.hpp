@@ -52,10 +52,9 @@ namespace detail {
 template <Real S>
 void check_logits(std::string_view where, const Eigen::Ref<const matrix<S>>& logits) {
   if (logits.cols() == 0) raise<invalid_input>(where, ": logits have 0 columns; need one per bin");
-  for (index r = 0; r < logits.rows(); ++r)
-    for (index c = 0; c < logits.cols(); ++c)
-      if (!std::isfinite(logits(r, c)))
-        raise<invalid_input>(where, ": logit ", logits(r, c), " at position ", r, ", bin ", c, " is not finite");
+  if (const auto at = first_non_finite(logits))
+    raise<invalid_input>(where, ": logit ", logits(at->first, at->second), " at position ", at->first, ", bin ",
+                         at->second, " is not finite");
 }
 
 template <Real S>

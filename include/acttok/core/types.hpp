@@ -4,8 +4,11 @@
 
 #include <Eigen/Core>
 
+#include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <optional>
+#include <utility>
 #include <vector>
 
 namespace acttok {
@@ -39,5 +42,19 @@ using episode = matrix<S>;
 /// A dataset: episodes of possibly different lengths N_i and one common dimension D.
 template <Real S = double>
 using dataset = std::vector<episode<S>>;
+
+namespace detail {
+/// The (row, column) of the first non-finite entry of a matrix or view, if any: one vectorized allFinite() pass,
+/// the position searched only on failure (every check of caller data and decoded values goes through it).
+template <class M>
+[[nodiscard]] std::optional<std::pair<index, index>> first_non_finite(const M& m) {
+  if (m.allFinite()) [[likely]]
+    return std::nullopt;
+  for (index r = 0; r < m.rows(); ++r)
+    for (index c = 0; c < m.cols(); ++c)
+      if (!std::isfinite(m(r, c))) return std::pair{r, c};
+  return std::nullopt;
+}
+}  // namespace detail
 
 }  // namespace acttok

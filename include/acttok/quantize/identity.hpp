@@ -30,11 +30,9 @@ class identity_quantizer {
   /// The symbols unchanged.
   /// @throws decode_error  if a symbol is not finite (symbols come from a decoded code)
   [[nodiscard]] matrix_d dequantize(const Eigen::Ref<const matrix_d>& s) const {
-    for (index r = 0; r < s.rows(); ++r)
-      for (index c = 0; c < s.cols(); ++c)
-        if (!std::isfinite(s(r, c)))
-          detail::raise<decode_error>("identity_quantizer::dequantize: symbol ", s(r, c), " at row ", r,
-                                      ", column ", c, " is not finite");
+    if (const auto at = detail::first_non_finite(s))
+      detail::raise<decode_error>("identity_quantizer::dequantize: symbol ", s(at->first, at->second), " at row ",
+                                  at->first, ", column ", at->second, " is not finite");
     return s;
   }
 
@@ -55,11 +53,9 @@ class identity_quantizer {
   template <Real S>
   [[nodiscard]] static matrix_d quantize_impl(const Eigen::Ref<const matrix<S>>& x) {
     matrix_d out = x.template cast<double>();
-    for (index r = 0; r < out.rows(); ++r)
-      for (index c = 0; c < out.cols(); ++c)
-        if (!std::isfinite(out(r, c)))
-          detail::raise<invalid_input>("identity_quantizer::quantize: value ", out(r, c), " at row ", r,
-                                       ", column ", c, " is not finite");
+    if (const auto at = detail::first_non_finite(out))
+      detail::raise<invalid_input>("identity_quantizer::quantize: value ", out(at->first, at->second), " at row ",
+                                   at->first, ", column ", at->second, " is not finite");
     return out;
   }
 };

@@ -81,10 +81,9 @@ class standardize {
   [[nodiscard]] matrix_d dequantize(const Eigen::Ref<const matrix_d>& s) const {
     constexpr std::string_view where = "standardize::dequantize";
     check_shape<decode_error>(where, s.rows(), s.cols(), "symbols");
-    for (index r = 0; r < s.rows(); ++r)
-      for (index c = 0; c < s.cols(); ++c)
-        if (!std::isfinite(s(r, c)))
-          detail::raise<decode_error>(where, ": symbol ", s(r, c), " at row ", r, ", column ", c, " is not finite");
+    if (const auto at = detail::first_non_finite(s))
+      detail::raise<decode_error>(where, ": symbol ", s(at->first, at->second), " at row ", at->first, ", column ",
+                                  at->second, " is not finite");
     return (s.array() * std_.array() + mean_.array()).matrix();
   }
 

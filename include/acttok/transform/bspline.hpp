@@ -225,10 +225,9 @@ class bspline {
     constexpr std::string_view where = "bspline::forward";
     if (x.rows() < 1 || x.cols() < 1)
       detail::raise<invalid_input>(where, ": chunk is ", x.rows(), "x", x.cols(), "; need at least one row and column");
-    for (index r = 0; r < x.rows(); ++r)
-      for (index c = 0; c < x.cols(); ++c)
-        if (!std::isfinite(x(r, c)))
-          detail::raise<invalid_input>(where, ": value ", x(r, c), " at row ", r, ", column ", c, " is not finite");
+    if (const auto at = detail::first_non_finite(x))
+      detail::raise<invalid_input>(where, ": value ", x(at->first, at->second), " at row ", at->first, ", column ",
+                                   at->second, " is not finite");
     const auto f = fit_matrix(x.rows());
     const matrix_d w = *f * x.template cast<double>();
     return w.template cast<S>();
@@ -241,11 +240,9 @@ class bspline {
       detail::raise<invalid_input>(where, ": got ", ctrl.rows(), " rows of control points, expected ",
                                    opt_.control_points);
     if (m < 1) detail::raise<invalid_input>(where, ": output length ", m, " must be at least 1");
-    for (index r = 0; r < ctrl.rows(); ++r)
-      for (index c = 0; c < ctrl.cols(); ++c)
-        if (!std::isfinite(ctrl(r, c)))
-          detail::raise<invalid_input>(where, ": control point ", ctrl(r, c), " at row ", r, ", column ", c,
-                                       " is not finite");
+    if (const auto at = detail::first_non_finite(ctrl))
+      detail::raise<invalid_input>(where, ": control point ", ctrl(at->first, at->second), " at row ", at->first,
+                                   ", column ", at->second, " is not finite");
     const auto e = eval_matrix(m);
     const matrix_d out = *e * ctrl.template cast<double>();
     return out.template cast<S>();

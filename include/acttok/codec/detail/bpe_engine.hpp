@@ -1719,7 +1719,8 @@ class bpe_trainer {
   int pending_shift_ = 64;
   std::vector<std::vector<std::uint8_t>> buffers_;  // byte buffers of pending sets, reused across steps
   std::vector<std::uint32_t> free_buffers_;
-  // below this many listed positions a merge's scan is not worth starting threads for (~100 us per step)
+  // below this many listed positions a merge's scan stays on one thread (2^14 and 2^12 measured the same: the
+  // merge loop, not the scans, is the training time)
   static constexpr std::uint32_t parallel_scan = std::uint32_t{1} << 17;
   unsigned scan_threads_ = 1;
   bpe_big_vector<std::uint32_t> hits_;  // positions of the merges of one step

@@ -23,11 +23,9 @@ inline index check_dataset(const dataset<double>& data, std::string_view where) 
     if (ep.cols() != d || d == 0)
       raise<invalid_input>(where, ": episode ", e, " has ", ep.cols(), " dimensions, expected ", d,
                            " (the first episode's, at least 1)");
-    for (index r = 0; r < ep.rows(); ++r)
-      for (index c = 0; c < d; ++c)
-        if (!std::isfinite(ep(r, c)))
-          raise<invalid_input>(where, ": episode ", e, " step ", r, " dim ", c, " is ", ep(r, c),
-                               ", expected a finite value");
+    if (const auto at = first_non_finite(ep))
+      raise<invalid_input>(where, ": episode ", e, " step ", at->first, " dim ", at->second, " is ",
+                           ep(at->first, at->second), ", expected a finite value");
   }
   return d;
 }

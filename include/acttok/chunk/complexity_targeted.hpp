@@ -951,6 +951,7 @@ template <class F>
       else recount.emplace_back(static_cast<index>(i), c.lo);  // h ≥ 2: count(0) is exact
     }
     // The straddling brackets: count(h − 1) exactly, all such starts at once (target 0: every count exact or unsure).
+    if (recount.empty()) continue;  // always at h = 1
     ts.clear();
     for (const auto& r : recount) ts.push_back(starts[static_cast<std::size_t>(r.first)]);
     counts.assign(ts.size(), {});

@@ -29,6 +29,15 @@
 #else
 #define ACTTOK_CHUNK_INLINE inline
 #endif
+// Before a loop over the dimensions of buffers that never overlap: GCC ignores __restrict on local pointers in an
+// inlined member function, and with more than ten run-time alias checks it would leave the loop scalar.
+#if defined(__clang__)
+#define ACTTOK_CHUNK_NO_ALIAS _Pragma("clang loop vectorize(assume_safety)")
+#elif defined(__GNUC__)
+#define ACTTOK_CHUNK_NO_ALIAS _Pragma("GCC ivdep")
+#else
+#define ACTTOK_CHUNK_NO_ALIAS
+#endif
 
 namespace acttok {
 
@@ -461,6 +470,7 @@ class dct_window_counter {
       double* __restrict q1 = p0_.data() + at + static_cast<std::size_t>(d);
       double* __restrict a1 = p1_.data() + at + static_cast<std::size_t>(d);
       double* __restrict b1 = p2_.data() + at + static_cast<std::size_t>(d);
+      ACTTOK_CHUNK_NO_ALIAS
       for (index c = 0; c < d; ++c) {
         const double x = x0[c];
         const double d1 = x1[c] - x;
@@ -514,46 +524,14 @@ class dct_window_counter {
     ACTTOK_ASSERT(t >= 0 && h >= 1 && t + h <= rows_);
     if (h == 1) return d_;  // one coefficient per dimension
     const length_info& g = info(h);
-    const dct_length_geometry& geo = *g.geometry;
-    const index d = d_;
-    const double u = unit_roundoff, hd = static_cast<double>(h), iw = g.iw0;
-    const double* sa = ps_.data() + t * d;
-    const double* sb = ps_.data() + (t + h) * d;
-    const double* qa = p0_.data() + t * d;
-    const double* qb = p0_.data() + (t + h) * d;
-    const double* a1 = p1_.data() + t * d;
-    const double* b1 = p1_.data() + (t + h - 1) * d;
-    const double* a2 = p2_.data() + t * d;
-    const double* b2 = p2_.data() + (t + std::max<index>(h - 2, 0)) * d;
-    const double* x = padded_.data() + t * d;
-    const double grow = static_cast<double>(2 * h - 1);
-    for (index c = 0; c < d; ++c) {
-      const auto cs = static_cast<std::size_t>(c);
-      // Σx² − (Σx)²/h from above: Σx² rounded up, |Σx| rounded down by its margin and the subtraction's rounding.
-      const double sum = sb[c] - sa[c];
-      const double low = std::max(std::abs(sum) * (1.0 - 2.0 * u) - 2.0 * margin(3, c), 0.0);
-      const double sq = std::max(qb[c] - qa[c], 0.0) + margin(0, c) + g.term;
-      e0_[cs] = std::max(sq - low * low / hd * (1.0 - 4.0 * u), 0.0) * (1.0 + 2.0 * u) * iw;
-      const double first = x[d + c] - x[c];
-      e1_[cs] = (std::max(b1[c] - a1[c], 0.0) + margin(1, c) + g.term) * iw;
-      e2_[cs] = (3.0 * first * first * (1.0 + 4.0 * u) + grow * (std::max(b2[c] - a2[c], 0.0) + margin(2, c) + g.term)) * iw;
+#if ACTTOK_DCT_DISPATCH
+    switch (active_simd_level()) {
+      case simd_level::avx512: return upper_bound_avx512(g, t, h, limit);
+      case simd_level::avx2: return upper_bound_avx2(g, t, h, limit);
+      default: break;
     }
-    // Rows above the mean: j is possible while j ≤ e0, Σ_{i≤j} μ_i ≤ e1 and Σ_{i≤j} μ_i² ≤ e2, each side increasing in
-    // j, so the possible j form a prefix 1 … j_c and Σ_c j_c is the number of (j, c) that pass, added up one j at a
-    // time over all dimensions at once (a NaN energy, when τ is 0, fails no test: j_c = h − 1).
-    const double* __restrict f0 = e0_.data();
-    const double* __restrict f1 = e1_.data();
-    const double* __restrict f2 = e2_.data();
-    index total = d;
-    for (index j = 1; j < h && total < limit; ++j) {
-      const double jd = static_cast<double>(j), c1 = geo.cum1[static_cast<std::size_t>(j)],
-                   c2 = geo.cum2[static_cast<std::size_t>(j)];
-      index grew = 0;
-      for (index c = 0; c < d; ++c) grew += (!(jd > f0[c]) & !(c1 > f1[c]) & !(c2 > f2[c])) ? 1 : 0;
-      if (grew == 0) break;  // no dimension passes j, so none passes a larger one
-      total += grew;
-    }
-    return total;
+#endif
+    return upper_bound_impl(g, t, h, limit);
   }
 
   /// What count_batch knows of one window's count (the measure's): it lies in [lo, hi]. lo == hi: exact;
@@ -655,6 +633,12 @@ class dct_window_counter {
   [[nodiscard]] static index round_up_lanes(index m) noexcept { return (m + lane_pad - 1) / lane_pad * lane_pad; }
 
 #if ACTTOK_DCT_DISPATCH
+  [[gnu::target("avx2,fma")]] index upper_bound_avx2(const length_info& g, index t, index h, index limit) {
+    return upper_bound_impl(g, t, h, limit);
+  }
+  [[gnu::target("avx512f,avx2,fma")]] index upper_bound_avx512(const length_info& g, index t, index h, index limit) {
+    return upper_bound_impl(g, t, h, limit);
+  }
   [[gnu::target("avx2,fma")]] void count_batch_avx2(const length_info& g, index h, std::span<const index> starts,
                                                      double target, std::span<batch_count> out) {
     count_batch_impl<4, 16>(g, h, starts, target, out);
@@ -665,6 +649,60 @@ class dct_window_counter {
     count_batch_impl<8, 32>(g, h, starts, target, out);
   }
 #endif
+
+  // The body of upper_bound (compiled once per instruction set: its dimension loops are plain loops the compiler
+  // vectorizes at that width).
+  ACTTOK_CHUNK_INLINE index upper_bound_impl(const length_info& g, index t, index h, index limit) {
+    const dct_length_geometry& geo = *g.geometry;
+    const index d = d_;
+    const double u = unit_roundoff, hd = static_cast<double>(h), iw = g.iw0;
+    const double* __restrict sa = ps_.data() + t * d;
+    const double* __restrict sb = ps_.data() + (t + h) * d;
+    const double* __restrict qa = p0_.data() + t * d;
+    const double* __restrict qb = p0_.data() + (t + h) * d;
+    const double* __restrict a1 = p1_.data() + t * d;
+    const double* __restrict b1 = p1_.data() + (t + h - 1) * d;
+    const double* __restrict a2 = p2_.data() + t * d;
+    const double* __restrict b2 = p2_.data() + (t + std::max<index>(h - 2, 0)) * d;
+    const double* __restrict x = padded_.data() + t * d;
+    const double* __restrict m0 = margin_.data();
+    const double* __restrict m1 = m0 + d;
+    const double* __restrict m2 = m0 + 2 * d;
+    const double* __restrict m3 = m0 + 3 * d;
+    double* __restrict f0 = e0_.data();
+    double* __restrict f1 = e1_.data();
+    double* __restrict f2 = e2_.data();
+    const double grow = static_cast<double>(2 * h - 1), term = g.term;
+    ACTTOK_CHUNK_NO_ALIAS
+    for (index c = 0; c < d; ++c) {
+      // Σx² − (Σx)²/h from above: Σx² rounded up, |Σx| rounded down by its margin and the subtraction's rounding.
+      // max(v, 0) as v/2 + |v|/2 (exact but for subnormals, never overflows): selects on selects would keep the loop
+      // from vectorizing.
+      const double sum = sb[c] - sa[c];
+      const double below = std::abs(sum) * (1.0 - 2.0 * u) - 2.0 * m3[c];
+      const double low = 0.5 * below + 0.5 * std::abs(below);
+      const double q = qb[c] - qa[c], e1 = b1[c] - a1[c], e2 = b2[c] - a2[c];
+      const double sq = (q > 0.0 ? q : 0.0) + m0[c] + term;
+      const double rest = sq - low * low / hd * (1.0 - 4.0 * u);
+      f0[c] = (0.5 * rest + 0.5 * std::abs(rest)) * (1.0 + 2.0 * u) * iw;
+      const double first = x[d + c] - x[c];
+      f1[c] = ((e1 > 0.0 ? e1 : 0.0) + m1[c] + term) * iw;
+      f2[c] = (3.0 * first * first * (1.0 + 4.0 * u) + grow * ((e2 > 0.0 ? e2 : 0.0) + m2[c] + term)) * iw;
+    }
+    // Rows above the mean: j is possible while j ≤ e0, Σ_{i≤j} μ_i ≤ e1 and Σ_{i≤j} μ_i² ≤ e2, each side increasing in
+    // j, so the possible j form a prefix 1 … j_c and Σ_c j_c is the number of (j, c) that pass, added up one j at a
+    // time over all dimensions at once (a NaN energy, when τ is 0, fails no test: j_c = h − 1).
+    index total = d;
+    for (index j = 1; j < h && total < limit; ++j) {
+      const double jd = static_cast<double>(j), c1 = geo.cum1[static_cast<std::size_t>(j)],
+                   c2 = geo.cum2[static_cast<std::size_t>(j)];
+      index grew = 0;
+      for (index c = 0; c < d; ++c) grew += (!(jd > f0[c]) & !(c1 > f1[c]) & !(c2 > f2[c])) ? 1 : 0;
+      if (grew == 0) break;  // no dimension passes j, so none passes a larger one
+      total += grew;
+    }
+    return total;
+  }
 
   // The body of count_batch for W-lane vectors and R vector registers (compiled once per instruction set; the
   // lane loops are plain loops the compiler vectorizes at that width).
@@ -703,6 +741,7 @@ class dct_window_counter {
         const double* __restrict hi = x + (t + h - 1 - n) * d;
         double* __restrict sl = s + n * lanes + b * d;
         double* __restrict dl = df + n * lanes + b * d;
+        ACTTOK_CHUNK_NO_ALIAS
         for (index c = 0; c < d; ++c) {
           sl[c] = lo[c] + hi[c];
           dl[c] = lo[c] - hi[c];
@@ -726,6 +765,7 @@ class dct_window_counter {
         const double* __restrict b2 = p2_.data() + (t + h - 2) * d;
         const double* __restrict xf = x + t * d;
         const double* __restrict xe = x + (t + h - 2) * d;
+        ACTTOK_CHUNK_NO_ALIAS
         for (index c = 0; c < d; ++c) {
           const double first = xf[d + c] - xf[c], end = xe[d + c] - xe[c];
           e1[c] = std::max(b1[c] - a1[c], 0.0) + m1[c] + term;
@@ -848,10 +888,6 @@ class dct_window_counter {
   std::vector<double> padded_;             // rows_×D, row-major; rows past the episode repeat its last action
   std::vector<double> ps_, p0_, p1_, p2_;  // (rows_ + 1)×D prefix sums of x, x², (Δx)², (Δ²x)²
   std::vector<double> margin_;             // 4×D absolute margins of the three energies and of Σx
-
-  [[nodiscard]] double margin(index which, index c) const noexcept {
-    return margin_[static_cast<std::size_t>(which * d_ + c)];
-  }
   std::vector<length_info> lengths_;  // by window length, built on first use
   std::vector<double> e0_, e1_, e2_;  // upper_bound's per-dimension scratch
   // count_batch's scratch: folded windows (row n, lane = start × D + dimension), a block of coefficient rows, the
@@ -1061,3 +1097,4 @@ template <class Tokenizer>
 }  // namespace acttok
 
 #undef ACTTOK_CHUNK_INLINE
+#undef ACTTOK_CHUNK_NO_ALIAS

@@ -30,10 +30,9 @@
 #define ACTTOK_CHUNK_INLINE inline
 #endif
 // Before a loop over the dimensions of buffers that never overlap: GCC ignores __restrict on local pointers in an
-// inlined member function, and with more than ten run-time alias checks it would leave the loop scalar.
-#if defined(__clang__)
-#define ACTTOK_CHUNK_NO_ALIAS _Pragma("clang loop vectorize(assume_safety)")
-#elif defined(__GNUC__)
+// inlined member function, and with more than ten run-time alias checks it would leave the loop scalar. (Clang's
+// equivalent, vectorize(assume_safety), fails the build with -Wpass-failed where it cannot vectorize at -O2.)
+#if defined(__GNUC__) && !defined(__clang__)
 #define ACTTOK_CHUNK_NO_ALIAS _Pragma("GCC ivdep")
 #else
 #define ACTTOK_CHUNK_NO_ALIAS

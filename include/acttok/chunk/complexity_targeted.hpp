@@ -654,7 +654,9 @@ class dct_window_counter {
   ACTTOK_CHUNK_INLINE index upper_bound_impl(const length_info& g, index t, index h, index limit) {
     const dct_length_geometry& geo = *g.geometry;
     const index d = d_;
-    const double u = unit_roundoff, hd = static_cast<double>(h), iw = g.iw0;
+    // 1/h rounded: one more relative rounding in (Σx)²/h, inside its (1 − 4u) (a vector division per dimension is
+    // the slowest step here).
+    const double u = unit_roundoff, inv_h = 1.0 / static_cast<double>(h), iw = g.iw0;
     const double* __restrict sa = ps_.data() + t * d;
     const double* __restrict sb = ps_.data() + (t + h) * d;
     const double* __restrict qa = p0_.data() + t * d;
@@ -682,7 +684,7 @@ class dct_window_counter {
       const double low = 0.5 * below + 0.5 * std::abs(below);
       const double q = qb[c] - qa[c], e1 = b1[c] - a1[c], e2 = b2[c] - a2[c];
       const double sq = (q > 0.0 ? q : 0.0) + m0[c] + term;
-      const double rest = sq - low * low / hd * (1.0 - 4.0 * u);
+      const double rest = sq - low * low * inv_h * (1.0 - 4.0 * u);
       f0[c] = (0.5 * rest + 0.5 * std::abs(rest)) * (1.0 + 2.0 * u) * iw;
       const double first = x[d + c] - x[c];
       f1[c] = ((e1 > 0.0 ? e1 : 0.0) + m1[c] + term) * iw;

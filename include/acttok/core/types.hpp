@@ -5,9 +5,12 @@
 #include <Eigen/Core>
 
 #include <cmath>
+#include <bit>
 #include <concepts>
 #include <cstdint>
+#include <limits>
 #include <optional>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -44,11 +47,34 @@ template <Real S = double>
 using dataset = std::vector<episode<S>>;
 
 namespace detail {
-/// The (row, column) of the first non-finite entry of a matrix or view, if any: one vectorized allFinite() pass,
-/// the position searched only on failure (every check of caller data and decoded values goes through it).
+/// Whether every entry of a matrix or view is finite. Float and double views with contiguous inner storage are
+/// scanned by a loop on the exponent bits that the compiler vectorizes (Eigen's allFinite() reduces with an early
+/// exit, one entry at a time; floating-point compares under -ftrapping-math do not vectorize).
+template <class M>
+[[nodiscard]] bool all_finite(const M& m) {
+  using scalar = std::remove_cv_t<typename M::Scalar>;
+  if constexpr (Real<scalar> && requires { m.data(); m.outerStride(); } && M::InnerStrideAtCompileTime == 1) {
+    using bits = std::conditional_t<sizeof(scalar) == 8, std::uint64_t, std::uint32_t>;
+    constexpr int mantissa = std::numeric_limits<scalar>::digits - 1;  // stored mantissa bits: 52, 23
+    constexpr bits exponent = (bits{1} << (8 * sizeof(scalar) - 1 - mantissa)) - 1;  // all ones: ±inf or NaN
+    bits seen = 0;
+    for (index o = 0; o < m.outerSize(); ++o) {
+      const scalar* run = m.data() + o * m.outerStride();
+      // An exponent of all ones carries into the bit above it when 1 is added; any such carry survives the ors.
+      for (index i = 0; i < m.innerSize(); ++i) seen |= ((std::bit_cast<bits>(run[i]) >> mantissa) & exponent) + 1;
+      if ((seen & (exponent + 1)) != 0) return false;
+    }
+    return true;
+  } else {
+    return m.allFinite();
+  }
+}
+
+/// The (row, column) of the first non-finite entry of a matrix or view, if any: one all_finite pass, the position
+/// searched only on failure (every check of caller data and decoded values goes through it).
 template <class M>
 [[nodiscard]] std::optional<std::pair<index, index>> first_non_finite(const M& m) {
-  if (m.allFinite()) [[likely]]
+  if (all_finite(m)) [[likely]]
     return std::nullopt;
   for (index r = 0; r < m.rows(); ++r)
     for (index c = 0; c < m.cols(); ++c)

@@ -470,8 +470,10 @@ class bpe_model {
     std::copy(base.begin(), base.end(), sym);
     sc.dirty = true;  // cleared on the way out; an exception in between leaves bits set for prepare to wipe
     // A pair without a merge (rank npos) makes pos a list of its own: no level, no bit, and no store shared with
-    // other such positions (a common sink list would chain every insertion through memory).
-    const auto insert = [&](std::uint32_t pos, std::uint32_t rank) {
+    // other such positions (a common sink list would chain every insertion through memory). The helpers are forced
+    // inline: out of line (GCC's choice for insert, called three times) the captured counters and pointers live on
+    // the stack and every call reloads them (7-14% of encode, A/B).
+    const auto insert = [&](std::uint32_t pos, std::uint32_t rank) __attribute__((always_inline)) {
       const bool merges_here = rank < sink;
       const std::uint32_t w = merges_here ? rank >> 6 : spare_word;
       const std::uint64_t bit = std::uint64_t{1} << (rank & 63);
@@ -486,7 +488,7 @@ class bpe_model {
       links[s].next = pos;
       level[pos] = merges_here ? rank : sink;
     };
-    const auto unlink = [&](std::uint32_t pos) {
+    const auto unlink = [&](std::uint32_t pos) __attribute__((always_inline)) {
       const level_link x = links[pos];
       links[x.prev].next = x.next;
       links[x.next].prev = x.prev;
@@ -514,7 +516,7 @@ class bpe_model {
     level[n - 1] = sink;
     // All loads and both lookups first: sym (int32) may alias the uint32 arrays, so the compiler cannot move the
     // loads above the list stores by itself, and the lookups are the longest latency here.
-    const auto merge_at = [&](std::uint32_t pos, const bpe_merge& m) {
+    const auto merge_at = [&](std::uint32_t pos, const bpe_merge& m) __attribute__((always_inline)) {
       const std::uint32_t right = next[pos], after = next[right], before = prev[pos];
       const std::uint32_t rank_after = after != none ? rank_of(m.result, sym[after]) : bpe_pair_table::npos;
       const std::uint32_t rank_before = before != none ? rank_of(sym[before], m.result) : bpe_pair_table::npos;

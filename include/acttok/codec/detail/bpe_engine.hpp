@@ -494,13 +494,15 @@ class bpe_model {
       links[x.next].prev = x.prev;
     };
     // The initial ranks first, into `level` (insert overwrites it): independent lookups whose cache misses overlap,
-    // where the insertions between them would chain each through the list stores.
+    // where the insertions between them would chain each through the list stores. A dense entry is not widened:
+    // base_none is >= sink, which insert takes as "no merge" like npos, and widening compiled to a branch that
+    // mispredicted on about every other pair.
     if (!base_ranks_.empty()) {
       const std::uint16_t* const dense = base_ranks_.data();
       const auto row = static_cast<std::size_t>(alphabet_size_);
       for (std::size_t i = 0; i + 1 < n; ++i) {
         const std::size_t cell = static_cast<std::size_t>(sym[i]) * row + static_cast<std::size_t>(sym[i + 1]);
-        level[i] = widen_base_rank(dense[cell]);
+        level[i] = dense[cell];
       }
     } else {
       for (std::size_t i = 0; i + 1 < n; ++i) level[i] = rank_of(sym[i], sym[i + 1]);

@@ -476,10 +476,13 @@ class bpe_model {
     const auto insert = [&](std::uint32_t pos, std::uint32_t rank) __attribute__((always_inline)) {
       const bool merges_here = rank < sink;
       const std::uint32_t w = merges_here ? rank >> 6 : spare_word;
-      const std::uint64_t bit = std::uint64_t{1} << (rank & 63);
+      const std::uint64_t bit = merges_here ? std::uint64_t{1} << (rank & 63) : 0;
       const std::uint32_t s = merges_here ? sentinel(rank) : pos;
       const std::uint64_t had = bits[w];
-      const std::uint32_t first = merges_here && (had & bit) != 0 ? links[s].next : s;  // first insertion: empty
+      // loaded whether or not the list is empty (then it is stale and unused), so that GCC selects instead of
+      // branching: both conditions are close to random
+      const std::uint32_t front = links[s].next;
+      const std::uint32_t first = (had & bit) != 0 ? front : s;  // first insertion: empty
       bits[w] = had | bit;
       low_word = std::min(low_word, w);  // the spare word is past every real one: never lowers it
       high_word = std::max(high_word, merges_here ? w : 0U);

@@ -470,14 +470,19 @@ class bpe_model {
     std::copy(base.begin(), base.end(), sym);
     sc.dirty = true;  // cleared on the way out; an exception in between leaves bits set for prepare to wipe
     // A pair without a merge (rank npos) makes pos a list of its own: no level, no bit, and no store shared with
-    // other such positions (a common sink list would chain every insertion through memory).
-    const auto insert = [&](std::uint32_t pos, std::uint32_t rank) {
+    // other such positions (a common sink list would chain every insertion through memory). The helpers are forced
+    // inline: out of line (GCC's choice for insert, called three times) the captured counters and pointers live on
+    // the stack and every call reloads them (7-14% of encode, A/B).
+    const auto insert = [&](std::uint32_t pos, std::uint32_t rank) __attribute__((always_inline)) {
       const bool merges_here = rank < sink;
       const std::uint32_t w = merges_here ? rank >> 6 : spare_word;
-      const std::uint64_t bit = std::uint64_t{1} << (rank & 63);
+      const std::uint64_t bit = merges_here ? std::uint64_t{1} << (rank & 63) : 0;
       const std::uint32_t s = merges_here ? sentinel(rank) : pos;
       const std::uint64_t had = bits[w];
-      const std::uint32_t first = merges_here && (had & bit) != 0 ? links[s].next : s;  // first insertion: empty
+      // loaded whether or not the list is empty (then it is stale and unused), so that GCC selects instead of
+      // branching: both conditions are close to random
+      const std::uint32_t front = links[s].next;
+      const std::uint32_t first = (had & bit) != 0 ? front : s;  // first insertion: empty
       bits[w] = had | bit;
       low_word = std::min(low_word, w);  // the spare word is past every real one: never lowers it
       high_word = std::max(high_word, merges_here ? w : 0U);
@@ -486,19 +491,21 @@ class bpe_model {
       links[s].next = pos;
       level[pos] = merges_here ? rank : sink;
     };
-    const auto unlink = [&](std::uint32_t pos) {
+    const auto unlink = [&](std::uint32_t pos) __attribute__((always_inline)) {
       const level_link x = links[pos];
       links[x.prev].next = x.next;
       links[x.next].prev = x.prev;
     };
     // The initial ranks first, into `level` (insert overwrites it): independent lookups whose cache misses overlap,
-    // where the insertions between them would chain each through the list stores.
+    // where the insertions between them would chain each through the list stores. A dense entry is not widened:
+    // base_none is >= sink, which insert takes as "no merge" like npos, and widening compiled to a branch that
+    // mispredicted on about every other pair.
     if (!base_ranks_.empty()) {
       const std::uint16_t* const dense = base_ranks_.data();
       const auto row = static_cast<std::size_t>(alphabet_size_);
       for (std::size_t i = 0; i + 1 < n; ++i) {
         const std::size_t cell = static_cast<std::size_t>(sym[i]) * row + static_cast<std::size_t>(sym[i + 1]);
-        level[i] = widen_base_rank(dense[cell]);
+        level[i] = dense[cell];
       }
     } else {
       for (std::size_t i = 0; i + 1 < n; ++i) level[i] = rank_of(sym[i], sym[i + 1]);
@@ -514,7 +521,7 @@ class bpe_model {
     level[n - 1] = sink;
     // All loads and both lookups first: sym (int32) may alias the uint32 arrays, so the compiler cannot move the
     // loads above the list stores by itself, and the lookups are the longest latency here.
-    const auto merge_at = [&](std::uint32_t pos, const bpe_merge& m) {
+    const auto merge_at = [&](std::uint32_t pos, const bpe_merge& m) __attribute__((always_inline)) {
       const std::uint32_t right = next[pos], after = next[right], before = prev[pos];
       const std::uint32_t rank_after = after != none ? rank_of(m.result, sym[after]) : bpe_pair_table::npos;
       const std::uint32_t rank_before = before != none ? rank_of(sym[before], m.result) : bpe_pair_table::npos;

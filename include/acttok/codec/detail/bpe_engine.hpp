@@ -49,6 +49,14 @@ struct bpe_train_options {
   unsigned threads = 0;              // 0 = std::thread::hardware_concurrency()
 };
 
+// Forces a lambda inline (GCC and clang; elsewhere a plain lambda): the encoder's helpers are called from several
+// places, and out of line their captured state is reloaded from the stack on every call.
+#if defined(__GNUC__) || defined(__clang__)
+#define ACTTOK_BPE_INLINE_LAMBDA __attribute__((always_inline))
+#else
+#define ACTTOK_BPE_INLINE_LAMBDA
+#endif
+
 /// Hint that `p` is read soon. The trainer's lists visit positions scattered over the word array, and the loads
 /// are independent, so fetching a few iterations ahead overlaps the cache misses.
 inline void prefetch(const void* p) noexcept {
@@ -473,7 +481,7 @@ class bpe_model {
     // other such positions (a common sink list would chain every insertion through memory). The helpers are forced
     // inline: out of line (GCC's choice for insert, called three times) the captured counters and pointers live on
     // the stack and every call reloads them (7-14% of encode, A/B).
-    const auto insert = [&](std::uint32_t pos, std::uint32_t rank) __attribute__((always_inline)) {
+    const auto insert = [&](std::uint32_t pos, std::uint32_t rank) ACTTOK_BPE_INLINE_LAMBDA {
       const bool merges_here = rank < sink;
       const std::uint32_t w = merges_here ? rank >> 6 : spare_word;
       const std::uint64_t bit = merges_here ? std::uint64_t{1} << (rank & 63) : 0;
@@ -491,7 +499,7 @@ class bpe_model {
       links[s].next = pos;
       level[pos] = merges_here ? rank : sink;
     };
-    const auto unlink = [&](std::uint32_t pos) __attribute__((always_inline)) {
+    const auto unlink = [&](std::uint32_t pos) ACTTOK_BPE_INLINE_LAMBDA {
       const level_link x = links[pos];
       links[x.prev].next = x.next;
       links[x.next].prev = x.prev;
@@ -521,7 +529,7 @@ class bpe_model {
     level[n - 1] = sink;
     // All loads and both lookups first: sym (int32) may alias the uint32 arrays, so the compiler cannot move the
     // loads above the list stores by itself, and the lookups are the longest latency here.
-    const auto merge_at = [&](std::uint32_t pos, const bpe_merge& m) __attribute__((always_inline)) {
+    const auto merge_at = [&](std::uint32_t pos, const bpe_merge& m) ACTTOK_BPE_INLINE_LAMBDA {
       const std::uint32_t right = next[pos], after = next[right], before = prev[pos];
       const std::uint32_t rank_after = after != none ? rank_of(m.result, sym[after]) : bpe_pair_table::npos;
       const std::uint32_t rank_before = before != none ? rank_of(sym[before], m.result) : bpe_pair_table::npos;
@@ -1775,3 +1783,5 @@ class bpe_trainer {
 }
 
 }  // namespace acttok::detail
+
+#undef ACTTOK_BPE_INLINE_LAMBDA

@@ -627,6 +627,8 @@ class dct_window_counter {
   // Rows per block double from the first block up to this (even): few checks while most windows stop early, then
   // longer products for the windows that need most rows.
   static constexpr index max_block = 16;
+  // Windows up to this many rows are counted whole (count_batch_impl).
+  static constexpr index whole_window_rows = 8;
   // Lanes are padded to a multiple of 8 doubles (one AVX-512 vector, two AVX2, four SSE2).
   static constexpr index lane_pad = 8;
   [[nodiscard]] static index round_up_lanes(index m) noexcept { return (m + lane_pad - 1) / lane_pad * lane_pad; }
@@ -728,6 +730,9 @@ class dct_window_counter {
     const double term = g.term;
     const dct_length_geometry& geo = *g.geometry;
     const double grow = 1.0 + 4.0 * unit_roundoff;
+    // A short window is computed whole in one block: all its rows cost fewer products than the energies' set-up and
+    // updates would save (no bracket, every count exact or unsure).
+    const bool whole = h <= whole_window_rows;
 
     // Fold every window and set up its energies (one lane per start and dimension). Restrict-qualified pointers:
     // the buffers never overlap, and the dimension loops vectorize only when the compiler knows it.
@@ -753,6 +758,8 @@ class dct_window_counter {
         double* __restrict sl = s + hd * lanes + b * d;
         for (index c = 0; c < d; ++c) sl[c] = mid[c];
       }
+      active[b] = b;
+      if (whole) continue;
       double* __restrict e0 = r0 + b * d;
       double* __restrict e1 = r1 + b * d;
       double* __restrict e2 = r2 + b * d;
@@ -775,7 +782,6 @@ class dct_window_counter {
       } else {
         for (index c = 0; c < d; ++c) e1[c] = e2[c] = 0.0;  // no row beyond the mean
       }
-      active[b] = b;
     }
     for (index l = nb * d; l < lanes; ++l) {  // padding lanes: zeros, never read back
       for (index n = 0; n < hs; ++n) s[n * lanes + l] = 0.0;
@@ -791,7 +797,7 @@ class dct_window_counter {
     // windows saves a round of decisions; a longer one wastes products). The schedule changes only the brackets of
     // windows below the target, never an exact count.
     const auto rows_at_target = static_cast<index>(std::ceil(target / static_cast<double>(2 * d)));
-    index block = target > 0 ? std::clamp<index>(2 * rows_at_target + 2, 2, max_block) : 4;
+    index block = whole ? h : target > 0 ? std::clamp<index>(2 * rows_at_target + 2, 2, max_block) : 4;
     const double scale = scale_, err = g.err, hi_cut = g.decide_hi, lo_cut = g.decide_lo;
     while (true) {
       const index end = std::min(k + block, h);
@@ -800,7 +806,8 @@ class dct_window_counter {
       if (no > 0) dct_product<double, W, R>(geo.odd.data() + (k / 2) * hd, no, hd, df, lanes, co, lanes, width);
       for (index kk = k; kk < end; ++kk) {
         const double* xk = ((kk - k) % 2 == 0 ? ce : co) + ((kk - k) / 2) * lanes;
-        decide_row(xk, r0, r1, r2, nz, doubt, width, scale, err, hi_cut, lo_cut, geo.mu[kk]);
+        if (whole) decide_row<false>(xk, r0, r1, r2, nz, doubt, width, scale, err, hi_cut, lo_cut, geo.mu[kk]);
+        else decide_row<true>(xk, r0, r1, r2, nz, doubt, width, scale, err, hi_cut, lo_cut, geo.mu[kk]);
       }
       k = end;
       if (k < h) {
@@ -836,23 +843,27 @@ class dct_window_counter {
   }
 
   // One coefficient row of every lane: counts the symbols it decides non-zero, flags those it cannot decide, and
-  // removes what the row certainly holds from the lane's three energies. Separate restrict-qualified arrays and
-  // selects instead of branches, so that the loop vectorizes.
-  ACTTOK_CHUNK_INLINE static void decide_row(const double* __restrict xk, double* __restrict r0, double* __restrict r1,
-                                             double* __restrict r2, double* __restrict nz, double* __restrict doubt,
-                                             index width, double scale, double err, double hi_cut, double lo_cut,
-                                             double mu) {
-    const double mu2 = mu * mu;
+  // (Energies) removes what the row certainly holds from the lane's three energies. Separate restrict-qualified
+  // arrays and selects instead of branches, so that the loop vectorizes.
+  template <bool Energies>
+  ACTTOK_CHUNK_INLINE static void decide_row(const double* __restrict xk, [[maybe_unused]] double* __restrict r0,
+                                             [[maybe_unused]] double* __restrict r1,
+                                             [[maybe_unused]] double* __restrict r2, double* __restrict nz,
+                                             double* __restrict doubt, index width, double scale,
+                                             [[maybe_unused]] double err, double hi_cut, double lo_cut,
+                                             [[maybe_unused]] double mu) {
     for (index l = 0; l < width; ++l) {
-      const double a = std::abs(xk[l]);
       const double v = std::abs(scale * xk[l]);
       nz[l] += v > hi_cut ? 1.0 : 0.0;
       doubt[l] += (v <= hi_cut && v >= lo_cut) ? 1.0 : 0.0;
-      const double lb = a > err ? a - err : 0.0;  // a lower bound on the exact |X|
-      const double l2 = lb * lb;
-      r0[l] -= l2;
-      r1[l] -= mu * l2;
-      r2[l] -= mu2 * l2;
+      if constexpr (Energies) {
+        const double a = std::abs(xk[l]);
+        const double lb = a > err ? a - err : 0.0;  // a lower bound on the exact |X|
+        const double l2 = lb * lb;
+        r0[l] -= l2;
+        r1[l] -= mu * l2;
+        r2[l] -= mu * mu * l2;
+      }
     }
   }
 

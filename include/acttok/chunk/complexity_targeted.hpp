@@ -100,9 +100,9 @@ enum class chunk_starts {
 /// recounted by the measure. Buffers live on in the thread (no allocation per episode beyond the result). The
 /// windows are identical to the literal algorithm's (`detail::naive_targeted_windows`, which any other measure
 /// uses); bench_chunking times three ways on the shared datasets at levels 1–4 (bench/RESULTS.md): against the
-/// literal algorithm with every window's DCT planned afresh, 11–64× on pusht, 12–40× on robosuite, 8.7–19× on
-/// unitree_g1, 2.7–22× on the 10-step episodes of bridge_octo_debug; against the same algorithm on dct2's cached
-/// plans, 0.92–5.9× (session 4, one run). What bounds it: the lengths between the provable skip (40–83% of the
+/// literal algorithm with every window's DCT planned afresh, 10.5–66× on pusht, 11–36× on robosuite, 6.6–15× on
+/// unitree_g1, 2.6–20× on the 10-step episodes of bridge_octo_debug; against the same algorithm on dct2's cached
+/// plans, 0.85–6.0× (session 4, two runs). What bounds it: the lengths between the provable skip (40–83% of the
 /// crossing length) and the crossing have counts within a factor 2 of C, which the energy bounds do not separate
 /// from C, so their low-frequency rows must be computed; at levels 1–2 a fixed cost per start and per episode remains.
 /// @see Stable-FAST (papers/stable-fast.txt) §4, Algorithm 1, Appendix D

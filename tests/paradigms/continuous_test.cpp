@@ -78,6 +78,11 @@ TEST_CASE("standardize: shape and value errors, save/load round trip") {
   acttok::standardize t;
   CHECK_THROWS_WITH_AS(t.fit(mixed), doctest::Contains("matrix 1 is 4x3 but matrix 0 is 4x2"), acttok::invalid_input);
   CHECK_THROWS_WITH_AS(t.fit({}), doctest::Contains("no coefficient matrices"), acttok::invalid_input);
+  std::vector<matrix_d> with_nan{data[0], data[1]};
+  with_nan[1](2, 0) = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH_AS(t.fit(with_nan),
+                       doctest::Contains("standardize::fit: value nan at matrix 1, row 2, column 0 is not finite"),
+                       acttok::invalid_input);
 
   const auto loaded = acttok::standardize::from_json(acttok::json::parse(s.to_json().dump()));
   CHECK(loaded.mean() == s.mean());      // bit-exact doubles

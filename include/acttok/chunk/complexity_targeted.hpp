@@ -734,8 +734,8 @@ class dct_window_counter {
     // updates would save (no bracket, every count exact or unsure).
     const bool whole = h <= whole_window_rows;
 
-    // Fold every window and set up its energies (one lane per start and dimension). Restrict-qualified pointers:
-    // the buffers never overlap, and the dimension loops vectorize only when the compiler knows it.
+    // Fold every window and, unless it is counted whole, set up its energies (one lane per start and dimension).
+    // The buffers never overlap: restrict-qualified pointers, and ACTTOK_CHUNK_NO_ALIAS where GCC ignores them.
     const double* __restrict m0 = margin_.data();
     const double* __restrict m1 = m0 + d;
     const double* __restrict m2 = m0 + 2 * d;

@@ -4,8 +4,8 @@
 
 #include <Eigen/Core>
 
-#include <cmath>
 #include <bit>
+#include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <limits>
@@ -71,7 +71,9 @@ template <class M>
 }
 
 /// The (row, column) of the first non-finite entry of a matrix or view, if any: one all_finite pass, the position
-/// searched only on failure (every check of caller data and decoded values goes through it).
+/// searched only on failure. The tokenizer's, chunker's, normalizers', identity and standardize quantizers',
+/// logits' and B-spline's checks use it; checks fused into a pass over the values (uniform_bins), and those of the
+/// VQ codec, the metrics and the file readers, still loop over the entries themselves.
 template <class M>
 [[nodiscard]] std::optional<std::pair<index, index>> first_non_finite(const M& m) {
   if (all_finite(m)) [[likely]]

@@ -52,11 +52,9 @@ class standardize {
       if (c.rows() != rows || c.cols() != cols)
         detail::raise<invalid_input>(where, ": matrix ", m, " is ", c.rows(), "x", c.cols(), " but matrix 0 is ",
                                      rows, "x", cols, "; standardize needs one fixed shape");
-      for (index r = 0; r < rows; ++r)
-        for (index d = 0; d < cols; ++d)
-          if (!std::isfinite(c(r, d)))
-            detail::raise<invalid_input>(where, ": value ", c(r, d), " at matrix ", m, ", row ", r, ", column ", d,
-                                         " is not finite");
+      if (const auto at = detail::first_non_finite(c))
+        detail::raise<invalid_input>(where, ": value ", c(at->first, at->second), " at matrix ", m, ", row ",
+                                     at->first, ", column ", at->second, " is not finite");
       sum += c;
     }
     const auto n = static_cast<double>(coefficients.size());

@@ -423,6 +423,34 @@ TEST_CASE("upper_bound covers the measure's count of every shorter window, and s
   CHECK(tight > 0);  // the bound is not just the trivial h·D
 }
 
+TEST_CASE("the counter prepares rows on demand: counts and bounds do not depend on the order windows are asked in") {
+  const auto tok = measuring(10.0);
+  for (const auto& e : random_episodes(23u, 3, 4)) {
+    const index n = e.rows(), rows = n + 60;
+    // One counter asked about its last rows first (everything prepared at once), one asked window by window from
+    // the front (prepared in steps): both exact, both bounds above the measure's count.
+    detail::dct_window_counter far(e, rows, 10.0), near(e, rows, 10.0);
+    std::vector<detail::dct_window_counter::batch_count> c(1);
+    far.count_batch(60, std::vector<index>{n}, 0.0, c);
+    CHECK((c[0].unsure || c[0].lo == tok.complexity(far.view(n, 60))));
+    for (index t = 0; t + 1 < rows; t += 7)
+      for (const index h : {index{1}, index{5}, index{13}, index{40}}) {
+        if (t + h > rows) continue;
+        CAPTURE(t);
+        CAPTURE(h);
+        const std::vector<index> start{t};
+        std::vector<detail::dct_window_counter::batch_count> a(1), b(1);
+        near.count_batch(h, start, 0.0, a);
+        far.count_batch(h, start, 0.0, b);
+        const index truth = tok.complexity(near.view(t, h));
+        if (!a[0].unsure) CHECK(a[0].lo == truth);
+        if (!b[0].unsure) CHECK(b[0].lo == truth);
+        CHECK(near.upper_bound(t, h) >= truth);
+        CHECK(far.upper_bound(t, h) >= truth);
+      }
+  }
+}
+
 TEST_CASE("fast windows equal the literal algorithm on random options, integer targets (ties) and scales") {
   std::mt19937 rng(2024);
   std::uniform_int_distribution<index> dims(1, 5), len(1, 60), initial(1, 12), extra(0, 20), stride(1, 3);

@@ -377,6 +377,8 @@ struct dct_length_geometry {
   // Lower bounds on Σ_{i=1}^{j} μ_i and Σ_{i=1}^{j} μ_i², j in [0, h): the least energy j non-zero rows above the
   // mean need (in units of τ²), rounded down by (h + 8)·8u so that they never exceed the exact sums.
   std::vector<double> cum1, cum2;
+  // The rounding bounds of length_info per unit of max|x| (err) and of max|x|² (term).
+  double err_unit = 0, term_unit = 0;
 
   [[nodiscard]] static const dct_length_geometry& of(index h) {
     struct build {
@@ -391,6 +393,9 @@ struct dct_length_geometry {
           for (index i = 0; i < n_even; ++i) g.even[static_cast<std::size_t>(j * n_even + i)] = g.basis[2 * j * n + i];
         for (index j = 0; j < n_odd; ++j)
           for (index i = 0; i < n_odd; ++i) g.odd[static_cast<std::size_t>(j * n_odd + i)] = g.basis[(2 * j + 1) * n + i];
+        const double u = std::numeric_limits<double>::epsilon() / 2, hd = static_cast<double>(n);
+        g.err_unit = 2.0 * (hd + 8.0) * u * std::sqrt(2.0 * hd);
+        g.term_unit = 64.0 * (hd + 4.0) * u;
         g.cum1.assign(static_cast<std::size_t>(n), 0.0);
         g.cum2.assign(static_cast<std::size_t>(n), 0.0);
         const double down = 1.0 - 8.0 * static_cast<double>(n + 8) * std::numeric_limits<double>::epsilon();
@@ -427,7 +432,8 @@ struct dct_length_geometry {
 class dct_window_counter {
  public:
   /// @param episode  N×D normalized episode
-  /// @param rows     rows to prepare, ≥ N (the last start plus the longest window); rows ≥ N repeat row N − 1
+  /// @param rows     rows it may be asked about, ≥ N (the last start plus the longest window); rows ≥ N repeat row
+  ///                 N − 1. They are prepared on first use (a window that stops early never pays for the rest).
   /// @param scale    γ of the scale_round quantizer
   dct_window_counter(const Eigen::Ref<const matrix_d>& episode, index rows, double scale) {
     reset(episode, rows, scale);
@@ -438,76 +444,45 @@ class dct_window_counter {
   /// Prepares the counter for another episode (as the constructor).
   void reset(const Eigen::Ref<const matrix_d>& episode, index rows, double scale) {
     d_ = episode.cols();
-    rows_ = std::max(rows, episode.rows());
+    n_ = episode.rows();
+    rows_ = std::max(rows, n_);
     scale_ = scale;
-    const index n = episode.rows(), d = d_;
-    const auto cells = static_cast<std::size_t>(rows_ * d), sums = static_cast<std::size_t>((rows_ + 1) * d);
-    padded_.resize(cells);
-    for (index r = 0; r < rows_; ++r) {
-      const double* from = episode.data() + std::min(r, n - 1) * episode.outerStride();  // a row: D adjacent values
+    half_step_ = 0.5 / (scale * (1.0 + unit_roundoff));
+    const index d = d_;
+    const auto ds = static_cast<std::size_t>(d);
+    padded_.resize(static_cast<std::size_t>(rows_ * d));
+    for (index r = 0; r < n_; ++r) {
+      const double* from = episode.data() + r * episode.outerStride();  // a row: D adjacent values
       std::copy(from, from + d, padded_.data() + r * d);
     }
-    // Prefix sums, one row per time so that a window's D values are adjacent: of x, x², (Δx)² and (Δ²x)²; and
-    // Σ|x| and max|x| per dimension (kept in margin_'s last two rows until the end).
-    for (auto* v : {&ps_, &p0_, &p1_, &p2_}) v->resize(sums);
-    margin_.assign(static_cast<std::size_t>(5 * d), 0.0);
-    double* const abs_sum = margin_.data() + 3 * d;
-    double* const abs_max = margin_.data() + 4 * d;
-    for (index c = 0; c < d; ++c) ps_[static_cast<std::size_t>(c)] = p0_[static_cast<std::size_t>(c)] =
-        p1_[static_cast<std::size_t>(c)] = p2_[static_cast<std::size_t>(c)] = 0.0;
-    for (index i = 0; i < rows_; ++i) {
-      const double* __restrict x0 = padded_.data() + i * d;
-      const double* __restrict x1 = i + 1 < rows_ ? x0 + d : x0;  // past the end: differences 0
-      const double* __restrict x2 = i + 2 < rows_ ? x0 + 2 * d : x1;
-      const double second = i + 2 < rows_ ? 1.0 : 0.0;
-      const auto at = static_cast<std::size_t>(i * d);
-      const double* __restrict s0 = ps_.data() + at;
-      const double* __restrict q0 = p0_.data() + at;
-      const double* __restrict a0 = p1_.data() + at;
-      const double* __restrict b0 = p2_.data() + at;
-      double* __restrict s1 = ps_.data() + at + static_cast<std::size_t>(d);
-      double* __restrict q1 = p0_.data() + at + static_cast<std::size_t>(d);
-      double* __restrict a1 = p1_.data() + at + static_cast<std::size_t>(d);
-      double* __restrict b1 = p2_.data() + at + static_cast<std::size_t>(d);
-      ACTTOK_CHUNK_NO_ALIAS
-      for (index c = 0; c < d; ++c) {
-        const double x = x0[c];
-        const double d1 = x1[c] - x;
-        const double d2 = (x2[c] - 2.0 * x1[c] + x) * second;
-        s1[c] = s0[c] + x;
-        q1[c] = q0[c] + x * x;
-        a1[c] = a0[c] + d1 * d1;
-        b1[c] = b0[c] + d2 * d2;
-        abs_sum[c] += std::abs(x);
-        abs_max[c] = abs_max[c] < std::abs(x) ? std::abs(x) : abs_max[c];
-      }
-    }
+    for (auto* v : {&ps_, &p0_, &p1_, &p2_}) v->resize(static_cast<std::size_t>((rows_ + 1) * d));
+    std::fill_n(ps_.data(), ds, 0.0);
+    std::fill_n(p0_.data(), ds, 0.0);
+    std::fill_n(p1_.data(), ds, 0.0);
+    std::fill_n(p2_.data(), ds, 0.0);
+    abs_sum_.assign(ds, 0.0);
+    margin_.resize(4 * ds);
+    // Padding repeats row N − 1, so the episode's rows hold every value's magnitude: max|x| (and every length's
+    // rounding bounds, length_info) do not depend on how many rows get prepared.
     max_abs_ = 0;
-    for (index c = 0; c < d; ++c) max_abs_ = std::max(max_abs_, abs_max[c]);
-    // Rounding of a window's energy: the prefix sums' (≤ rows·u·their total, twice for a difference) plus each
-    // difference term's (≤ 64·u·max|x|² per term, added per window length as length_info::term); and of Σx.
-    const double f = 8.0 * static_cast<double>(rows_ + 4) * unit_roundoff;
-    const std::size_t last = static_cast<std::size_t>(rows_ * d);
-    for (index c = 0; c < d; ++c) {
-      const auto cs = static_cast<std::size_t>(c);
-      margin_[cs] = f * p0_[last + cs];
-      margin_[static_cast<std::size_t>(d) + cs] = f * p1_[last + cs];
-      margin_[static_cast<std::size_t>(2 * d) + cs] = f * p2_[last + cs];
-      abs_sum[c] *= f;
-    }
-    lengths_.assign(static_cast<std::size_t>(rows_ + 1), length_info{});
-    const auto ds = static_cast<std::size_t>(d);
+    for (index r = 0; r < n_; ++r)
+      for (index c = 0; c < d; ++c) max_abs_ = std::max(max_abs_, std::abs(padded_[static_cast<std::size_t>(r * d + c)]));
+    prepared_ = 0;
+    ++epoch_;
+    if (lengths_.size() < static_cast<std::size_t>(rows_ + 1)) lengths_.resize(static_cast<std::size_t>(rows_ + 1));
     e0_.resize(ds);
     e1_.resize(ds);
     e2_.resize(ds);
+    prepare_to(std::min(rows_, n_ + 2));
   }
 
   [[nodiscard]] index rows() const noexcept { return rows_; }
   [[nodiscard]] index dims() const noexcept { return d_; }
 
   /// The window [t, t + h) as a view of the padded episode (what the measure is called on when in doubt).
-  [[nodiscard]] Eigen::Map<const matrix_d> view(index t, index h) const {
+  [[nodiscard]] Eigen::Map<const matrix_d> view(index t, index h) {
     ACTTOK_ASSERT(t >= 0 && h >= 1 && t + h <= rows_);
+    prepare_to(t + h);
     return {padded_.data() + t * d_, h, d_};
   }
 
@@ -522,6 +497,7 @@ class dct_window_counter {
   [[nodiscard]] index upper_bound(index t, index h, index limit = std::numeric_limits<index>::max()) {
     ACTTOK_ASSERT(t >= 0 && h >= 1 && t + h <= rows_);
     if (h == 1) return d_;  // one coefficient per dimension
+    prepare_to(t + h);
     const length_info& g = info(h);
 #if ACTTOK_DCT_DISPATCH
     switch (active_simd_level()) {
@@ -556,6 +532,9 @@ class dct_window_counter {
   /// [decide_lo, decide_hi] and marks the window unsure inside.
   void count_batch(index h, std::span<const index> starts, double target, std::span<batch_count> out) {
     ACTTOK_ASSERT(h >= 1 && out.size() >= starts.size());
+    index last = 0;
+    for (const index t : starts) last = std::max(last, t);
+    if (!starts.empty()) prepare_to(last + h);
     // As many starts at a time as fill about 256 lanes (the scratch then stays in the L2 cache).
     const auto batch = static_cast<std::size_t>(std::max<index>(1, 256 / d_));
     for (std::size_t first = 0; first < starts.size(); first += batch) {
@@ -574,14 +553,17 @@ class dct_window_counter {
     if (nb == 0) return;
     const auto lanes = static_cast<std::size_t>(round_up_lanes(nb * d_));
     const auto hs = static_cast<std::size_t>((h + 1) / 2);
-    fold_s_.resize(std::max(fold_s_.size(), hs * lanes));
-    fold_d_.resize(std::max(fold_d_.size(), hs * lanes));
-    const std::size_t rows_block = static_cast<std::size_t>(max_block / 2) * lanes;
-    coef_e_.resize(std::max(coef_e_.size(), rows_block));
-    coef_o_.resize(std::max(coef_o_.size(), rows_block));
-    for (auto* v : {&r0_, &r1_, &r2_, &nonzero_, &doubt_}) v->resize(std::max(v->size(), lanes));
-    tail_.resize(std::max(tail_.size(), lanes));
-    active_.resize(std::max(active_.size(), starts.size()));
+    if (hs * lanes > fold_s_.size()) {
+      fold_s_.resize(hs * lanes);
+      fold_d_.resize(hs * lanes);
+    }
+    if (lanes > tail_.size()) {
+      coef_e_.resize(static_cast<std::size_t>(max_block / 2) * lanes);
+      coef_o_.resize(static_cast<std::size_t>(max_block / 2) * lanes);
+      for (auto* v : {&r0_, &r1_, &r2_, &nonzero_, &doubt_}) v->resize(lanes);
+      tail_.resize(lanes);
+    }
+    if (starts.size() > active_.size()) active_.resize(starts.size());
 #if ACTTOK_DCT_DISPATCH
     switch (active_simd_level()) {
       case simd_level::avx512: count_batch_avx512(g, h, starts, target, out); return;
@@ -592,9 +574,71 @@ class dct_window_counter {
     count_batch_impl<2, 16>(g, h, starts, target, out);
   }
 
+  // Prepares rows [prepared_, r) and a little beyond (geometric growth, capped at rows_): padding copies of row
+  // N − 1, the prefix sums (one row per time so that a window's D values are adjacent) of x, x², (Δx)² and (Δ²x)²,
+  // and the margins for the prepared extent. Differences take rows past the end as repeats of row N − 1, so a prefix
+  // sum never depends on how far the rows go (the terms a window reads lie inside it).
+  void prepare_to(index r) {
+    if (r <= prepared_) return;
+    const index from = prepared_, to = std::min(rows_, std::max(r, prepared_ + prepared_ / 2 + 8));
+    const index d = d_, n = n_;
+    for (index i = std::max(from, n); i < to; ++i)
+      std::copy(padded_.data() + (n - 1) * d, padded_.data() + n * d, padded_.data() + i * d);
+    double* const abs_sum = abs_sum_.data();
+    for (index i = from; i < to; ++i) {
+      const double* __restrict x0 = padded_.data() + i * d;
+      const auto at = static_cast<std::size_t>(i * d);
+      const double* __restrict s0 = ps_.data() + at;
+      const double* __restrict q0 = p0_.data() + at;
+      const double* __restrict a0 = p1_.data() + at;
+      const double* __restrict b0 = p2_.data() + at;
+      double* __restrict s1 = ps_.data() + at + static_cast<std::size_t>(d);
+      double* __restrict q1 = p0_.data() + at + static_cast<std::size_t>(d);
+      double* __restrict a1 = p1_.data() + at + static_cast<std::size_t>(d);
+      double* __restrict b1 = p2_.data() + at + static_cast<std::size_t>(d);
+      if (i >= n - 1) {  // the last row and its repeats: both differences are 0
+        ACTTOK_CHUNK_NO_ALIAS
+        for (index c = 0; c < d; ++c) {
+          const double x = x0[c];
+          s1[c] = s0[c] + x;
+          q1[c] = q0[c] + x * x;
+          a1[c] = a0[c];
+          b1[c] = b0[c];
+          abs_sum[c] += std::abs(x);
+        }
+        continue;
+      }
+      const double* __restrict x1 = x0 + d;
+      const double* __restrict x2 = i + 2 < n ? x1 + d : x1;
+      ACTTOK_CHUNK_NO_ALIAS
+      for (index c = 0; c < d; ++c) {
+        const double x = x0[c];
+        const double d1 = x1[c] - x;
+        const double d2 = x2[c] - 2.0 * x1[c] + x;
+        s1[c] = s0[c] + x;
+        q1[c] = q0[c] + x * x;
+        a1[c] = a0[c] + d1 * d1;
+        b1[c] = b0[c] + d2 * d2;
+        abs_sum[c] += std::abs(x);
+      }
+    }
+    prepared_ = to;
+    // Rounding of a window's energy: the prefix sums' (≤ rows·u·their total, twice for a difference) plus each
+    // difference term's (≤ 64·u·max|x|² per term, added per window length as length_info::term); and of Σx. The
+    // totals grow with the extent, so the margins cover every window inside it.
+    const double f = 8.0 * static_cast<double>(to + 4) * unit_roundoff;
+    const auto last = static_cast<std::size_t>(to * d), ds = static_cast<std::size_t>(d);
+    for (std::size_t c = 0; c < ds; ++c) {
+      margin_[c] = f * p0_[last + c];
+      margin_[ds + c] = f * p1_[last + c];
+      margin_[2 * ds + c] = f * p2_[last + c];
+      margin_[3 * ds + c] = f * abs_sum[c];
+    }
+  }
+
   // What depends on the window length for this episode's max|x| (scalars; the geometry is shared).
   struct length_info {
-    bool ready = false;
+    std::uint64_t epoch = 0;  // the reset it was built for
     const dct_length_geometry* geometry = nullptr;
     double err = 0;        // bound on |computed − exact| for any coefficient of a window of this length
     double term = 0;       // rounding of one window energy's difference terms
@@ -608,19 +652,19 @@ class dct_window_counter {
 
   const length_info& info(index h) {
     length_info& g = lengths_[static_cast<std::size_t>(h)];
-    if (g.ready) return g;
-    const double u = unit_roundoff, hd = static_cast<double>(h);
+    if (g.epoch == epoch_) return g;
+    const double u = unit_roundoff;
     g.geometry = &dct_length_geometry::of(h);
-    g.err = 2.0 * (hd + 8.0) * u * std::sqrt(2.0 * hd) * max_abs_;
-    g.term = 64.0 * (hd + 4.0) * u * max_abs_ * max_abs_;
-    const double tau = std::max(0.0, 0.5 / (scale_ * (1.0 + u)) - g.err);
+    g.err = g.geometry->err_unit * max_abs_;
+    g.term = g.geometry->term_unit * max_abs_ * max_abs_;
+    const double tau = std::max(0.0, half_step_ - g.err);
     const double gap = 2.0 * scale_ * g.err;
     g.decide_hi = (0.5 + gap) * (1.0 + 8.0 * u);
     g.decide_lo = (0.5 - gap) * (1.0 - 8.0 * u);
     // The slack covers the relative rounding of μ, of the products and of the running residuals (all ≪ 1e-12).
     const double slack = 1.0 + 1e-12, tau2 = tau * tau;
     g.iw0 = tau2 > 0 ? slack / tau2 : std::numeric_limits<double>::infinity();
-    g.ready = true;
+    g.epoch = epoch_;
     return g;
   }
 
@@ -894,13 +938,18 @@ class dct_window_counter {
   }
 
   index d_ = 0;
-  index rows_ = 0;
+  index n_ = 0;         // the episode's rows
+  index rows_ = 0;      // rows the counter may be asked about
+  index prepared_ = 0;  // rows [0, prepared_) of padded_ and the prefix sums are ready
   double scale_ = 1.0;
+  double half_step_ = 0.5;  // 0.5/(γ(1 + u)): |X| above it may round to a non-zero symbol
   double max_abs_ = 0;
+  std::uint64_t epoch_ = 0;                // counts resets: a length_info of an earlier one is stale
   std::vector<double> padded_;             // rows_×D, row-major; rows past the episode repeat its last action
   std::vector<double> ps_, p0_, p1_, p2_;  // (rows_ + 1)×D prefix sums of x, x², (Δx)², (Δ²x)²
+  std::vector<double> abs_sum_;            // Σ|x| over the prepared rows, per dimension
   std::vector<double> margin_;             // 4×D absolute margins of the three energies and of Σx
-  std::vector<length_info> lengths_;  // by window length, built on first use
+  std::vector<length_info> lengths_;  // by window length, built on first use in each episode
   std::vector<double> e0_, e1_, e2_;  // upper_bound's per-dimension scratch
   // count_batch's scratch: folded windows (row n, lane = start × D + dimension), a block of coefficient rows, the
   // per-lane residual energies, decided non-zero symbols, doubt flags and tail bounds; positions of active starts.
@@ -936,19 +985,26 @@ template <class F>
   thread_local std::vector<std::vector<index>> bucket;  // by next length, start positions
   if (bucket.size() < static_cast<std::size_t>(longest + 1)) bucket.resize(static_cast<std::size_t>(longest + 1));
   for (index h = 0; h <= longest; ++h) bucket[static_cast<std::size_t>(h)].clear();  // longer ones are never read
+  // A window of h rows has at most h·D non-zero symbols: every h ≤ certain is below C without a look.
+  const index d = episode.cols();
+  const index certain = std::min(longest, static_cast<index>(std::ceil(target / static_cast<double>(d))) - 1);
   index skip = 0;  // every length ≤ skip provably stays below C (0: none)
+  index first_length = longest + 1, pending = 0;  // the shortest length in a bucket; starts in buckets
   for (std::size_t i = 0; i < n; ++i) {
     const index t = starts[i];
     out[i].start = t;
     index bound = 0;
     const auto below = [&](index h) {
-      if (h == 0) return true;
+      if (h <= certain) {
+        bound = h * d;
+        return true;
+      }
       const index b = counter.upper_bound(t, h, static_cast<index>(std::ceil(target)));
       if (static_cast<double>(b) >= target) return false;
       bound = b;
       return true;
     };
-    skip = std::min(skip, longest);
+    skip = std::clamp(skip, certain, longest);
     if (below(skip)) {
       while (skip < longest && below(skip + 1)) ++skip;
     } else {
@@ -961,6 +1017,8 @@ template <class F>
     }
     if (skip > 0) prev_hi[i] = bound;  // the last length `below` proved is `skip`
     bucket[static_cast<std::size_t>(skip + 1)].push_back(static_cast<index>(i));
+    first_length = std::min(first_length, skip + 1);
+    ++pending;
   }
 
   // The starts of one length are counted together (count_batch takes them a lane-full at a time).
@@ -972,8 +1030,9 @@ template <class F>
   const auto keep_longer = [target](index current, index previous) {
     return std::abs(static_cast<double>(current) - target) < std::abs(static_cast<double>(previous) - target);
   };
-  for (index h = 1; h <= longest; ++h) {
+  for (index h = first_length; pending > 0; ++h) {  // a start leaves the buckets once its length is known
     const std::vector<index>& here = bucket[static_cast<std::size_t>(h)];
+    pending -= static_cast<index>(here.size());
     recount.clear();
     ts.clear();
     for (const index i : here) ts.push_back(starts[static_cast<std::size_t>(i)]);
@@ -990,6 +1049,7 @@ template <class F>
           prev_lo[i] = c.lo;
           prev_hi[i] = c.hi;
           bucket[static_cast<std::size_t>(h + 1)].push_back(static_cast<index>(i));
+          ++pending;
         }
         continue;
       }

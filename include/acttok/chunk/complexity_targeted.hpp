@@ -560,7 +560,7 @@ class dct_window_counter {
     if (lanes > tail_.size()) {
       coef_e_.resize(static_cast<std::size_t>(max_block / 2) * lanes);
       coef_o_.resize(static_cast<std::size_t>(max_block / 2) * lanes);
-      for (auto* v : {&r0_, &r1_, &r2_, &nonzero_, &doubt_}) v->resize(lanes);
+      for (auto* v : {&r0_, &r1_, &r2_, &nonzero_, &possible_}) v->resize(lanes);
       tail_.resize(lanes);
     }
     if (starts.size() > active_.size()) active_.resize(starts.size());
@@ -767,7 +767,7 @@ class dct_window_counter {
     double* const r1 = r1_.data();
     double* const r2 = r2_.data();
     double* const nz = nonzero_.data();
-    double* const doubt = doubt_.data();
+    double* const maybe = possible_.data();
     std::int32_t* const tail = tail_.data();
     index* const active = active_.data();
     const double* const x = padded_.data();
@@ -832,7 +832,7 @@ class dct_window_counter {
       for (index n = 0; n < hd; ++n) df[n * lanes + l] = 0.0;
       r0[l] = r1[l] = r2[l] = 0.0;
     }
-    for (index l = 0; l < lanes; ++l) nz[l] = doubt[l] = 0.0;
+    for (index l = 0; l < lanes; ++l) nz[l] = maybe[l] = 0.0;
 
     index na = nb;      // active starts, packed at lanes [0, na·d)
     index width = lanes;
@@ -850,8 +850,8 @@ class dct_window_counter {
       if (no > 0) dct_product<double, W, R>(geo.odd.data() + (k / 2) * hd, no, hd, df, lanes, co, lanes, width);
       for (index kk = k; kk < end; ++kk) {
         const double* xk = ((kk - k) % 2 == 0 ? ce : co) + ((kk - k) / 2) * lanes;
-        if (whole) decide_row<false>(xk, r0, r1, r2, nz, doubt, width, scale, err, hi_cut, lo_cut, geo.mu[kk]);
-        else decide_row<true>(xk, r0, r1, r2, nz, doubt, width, scale, err, hi_cut, lo_cut, geo.mu[kk]);
+        if (whole) decide_row<false>(xk, r0, r1, r2, nz, maybe, width, scale, err, hi_cut, lo_cut, geo.mu[kk]);
+        else decide_row<true>(xk, r0, r1, r2, nz, maybe, width, scale, err, hi_cut, lo_cut, geo.mu[kk]);
       }
       k = end;
       if (k < h) {
@@ -865,16 +865,16 @@ class dct_window_counter {
         const index b = active[a];
         const index base = a * d;
         // Whole numbers: summed as integers, which vectorizes (a double sum keeps its order)
-        std::int32_t sure = 0, unsure = 0, rest = 0;
+        std::int32_t sure = 0, possible = 0, rest = 0;
         for (index c = 0; c < d; ++c) {
           sure += static_cast<std::int32_t>(nz[base + c]);
-          unsure += static_cast<std::int32_t>(doubt[base + c]);
+          possible += static_cast<std::int32_t>(maybe[base + c]);
           rest += tail[base + c];
         }
         batch_count& o = out[static_cast<std::size_t>(b)];
         o.lo = sure;
         o.hi = o.lo + rest;
-        o.unsure = unsure > 0;
+        o.unsure = possible > sure;  // a symbol between the cuts
         if (o.unsure || rest == 0 || static_cast<double>(o.hi) < target) continue;  // decided
         if (kept != a) move_lanes(a * d, kept * d, hs, hd, lanes);
         active[kept++] = b;
@@ -886,20 +886,20 @@ class dct_window_counter {
     }
   }
 
-  // One coefficient row of every lane: counts the symbols it decides non-zero, flags those it cannot decide, and
+  // One coefficient row of every lane: counts the symbols it decides non-zero and those that may be non-zero, and
   // (Energies) removes what the row certainly holds from the lane's three energies. Separate restrict-qualified
   // arrays and selects instead of branches, so that the loop vectorizes.
   template <bool Energies>
   ACTTOK_CHUNK_INLINE static void decide_row(const double* __restrict xk, [[maybe_unused]] double* __restrict r0,
                                              [[maybe_unused]] double* __restrict r1,
                                              [[maybe_unused]] double* __restrict r2, double* __restrict nz,
-                                             double* __restrict doubt, index width, double scale,
+                                             double* __restrict maybe, index width, double scale,
                                              [[maybe_unused]] double err, double hi_cut, double lo_cut,
                                              [[maybe_unused]] double mu) {
     for (index l = 0; l < width; ++l) {
       const double v = std::abs(scale * xk[l]);
       nz[l] += v > hi_cut ? 1.0 : 0.0;
-      doubt[l] += (v <= hi_cut && v >= lo_cut) ? 1.0 : 0.0;
+      maybe[l] += v >= lo_cut ? 1.0 : 0.0;  // every non-zero one too: the undecided are maybe − nz
       if constexpr (Energies) {
         const double a = std::abs(xk[l]);
         const double lb = a > err ? a - err : 0.0;  // a lower bound on the exact |X|
@@ -933,7 +933,7 @@ class dct_window_counter {
       for (index c = 0; c < d; ++c) fold_s_[static_cast<std::size_t>(n * lanes + to + c)] = fold_s_[static_cast<std::size_t>(n * lanes + from + c)];
     for (index n = 0; n < hd; ++n)
       for (index c = 0; c < d; ++c) fold_d_[static_cast<std::size_t>(n * lanes + to + c)] = fold_d_[static_cast<std::size_t>(n * lanes + from + c)];
-    for (auto* v : {&r0_, &r1_, &r2_, &nonzero_, &doubt_})
+    for (auto* v : {&r0_, &r1_, &r2_, &nonzero_, &possible_})
       for (index c = 0; c < d; ++c) (*v)[static_cast<std::size_t>(to + c)] = (*v)[static_cast<std::size_t>(from + c)];
   }
 
@@ -952,8 +952,9 @@ class dct_window_counter {
   std::vector<length_info> lengths_;  // by window length, built on first use in each episode
   std::vector<double> e0_, e1_, e2_;  // upper_bound's per-dimension scratch
   // count_batch's scratch: folded windows (row n, lane = start × D + dimension), a block of coefficient rows, the
-  // per-lane residual energies, decided non-zero symbols, doubt flags and tail bounds; positions of active starts.
-  std::vector<double> fold_s_, fold_d_, coef_e_, coef_o_, r0_, r1_, r2_, nonzero_, doubt_;
+  // per-lane residual energies, decided non-zero symbols, possibly non-zero ones and tail bounds; positions of active
+  // starts.
+  std::vector<double> fold_s_, fold_d_, coef_e_, coef_o_, r0_, r1_, r2_, nonzero_, possible_;
   std::vector<std::int32_t> tail_;
   std::vector<index> active_;
 };

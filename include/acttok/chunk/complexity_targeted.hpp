@@ -552,14 +552,11 @@ class dct_window_counter {
     const index nb = static_cast<index>(starts.size());
     if (nb == 0) return;
     const auto lanes = static_cast<std::size_t>(round_up_lanes(nb * d_));
-    const auto hs = static_cast<std::size_t>((h + 1) / 2);
-    if (hs * lanes > fold_s_.size()) {
-      fold_s_.resize(hs * lanes);
-      fold_d_.resize(hs * lanes);
-    }
+    // ⌈h/2⌉ folded rows; as many coefficient rows of each parity for a window counted whole, else a block's.
+    const auto rows = std::max(static_cast<std::size_t>((h + 1) / 2), static_cast<std::size_t>(max_block / 2));
+    if (rows * lanes > fold_s_.size())
+      for (auto* v : {&fold_s_, &fold_d_, &coef_e_, &coef_o_}) v->resize(rows * lanes);
     if (lanes > tail_.size()) {
-      coef_e_.resize(static_cast<std::size_t>(max_block / 2) * lanes);
-      coef_o_.resize(static_cast<std::size_t>(max_block / 2) * lanes);
       for (auto* v : {&r0_, &r1_, &r2_, &nonzero_, &possible_}) v->resize(lanes);
       tail_.resize(lanes);
     }
@@ -671,8 +668,10 @@ class dct_window_counter {
   // Rows per block double from the first block up to this (even): few checks while most windows stop early, then
   // longer products for the windows that need most rows.
   static constexpr index max_block = 16;
-  // Windows up to this many rows are counted whole (count_batch_impl).
-  static constexpr index whole_window_rows = 8;
+  // Windows are counted whole (count_batch_impl) up to this many rows, or this many times the rows per dimension of
+  // a window at the target if that is more.
+  static constexpr index whole_window_rows = 16;
+  static constexpr index whole_window_factor = 12;
   // Lanes are padded to a multiple of 8 doubles (one AVX-512 vector, two AVX2, four SSE2).
   static constexpr index lane_pad = 8;
   [[nodiscard]] static index round_up_lanes(index m) noexcept { return (m + lane_pad - 1) / lane_pad * lane_pad; }
@@ -774,9 +773,15 @@ class dct_window_counter {
     const double term = g.term;
     const dct_length_geometry& geo = *g.geometry;
     const double grow = 1.0 + 4.0 * unit_roundoff;
-    // A short window is computed whole in one block: all its rows cost fewer products than the energies' set-up and
-    // updates would save (no bracket, every count exact or unsure).
-    const bool whole = h <= whole_window_rows;
+    // About the rows per dimension a window at the target has non-zero.
+    const auto rows_at_target = static_cast<index>(std::ceil(target / static_cast<double>(2 * d)));
+    // A window is computed whole, every row without the energies (no bracket, every count exact or unsure), where
+    // its products cost less than the energies' set-up and updates and the rounds of decisions would save: when it
+    // is short for its target, and always when D is below one lane vector (each start then has few lanes to share
+    // its decisions and compaction). Measured on the shared datasets (bench_chunking): whole windows are faster for
+    // D = 2 and 7 at every level, and for D = 26 up to 12 rows per dimension at the target; beyond, the early stop
+    // pays (unitree level 4: windows of ~40 rows, ~4.4 non-zero rows per dimension).
+    const bool whole = d < lane_pad || h <= std::max(whole_window_rows, whole_window_factor * rows_at_target);
 
     // Fold every window and, unless it is counted whole, set up its energies (one lane per start and dimension).
     // The buffers never overlap: restrict-qualified pointers, and ACTTOK_CHUNK_NO_ALIAS where GCC ignores them.
@@ -839,8 +844,8 @@ class dct_window_counter {
     index k = 0;        // rows [0, k) are done for every active lane
     // The first block: about the rows per dimension of a window at the target, plus two (a block that stops most
     // windows saves a round of decisions; a longer one wastes products). The schedule changes only the brackets of
-    // windows below the target, never an exact count.
-    const auto rows_at_target = static_cast<index>(std::ceil(target / static_cast<double>(2 * d)));
+    // windows below the target, never an exact count. A block has an even number of rows (k stays even) unless it is
+    // the last.
     index block = whole ? h : target > 0 ? std::clamp<index>(2 * rows_at_target + 2, 2, max_block) : 4;
     const double scale = scale_, err = g.err, hi_cut = g.decide_hi, lo_cut = g.decide_lo;
     while (true) {

@@ -158,7 +158,8 @@ TEST_CASE("calibration is the mean complexity over initial-length windows that f
 }
 
 TEST_CASE("fast windows and calibration equal the literal algorithm on random data") {
-  for (const index dims : {index{1}, index{3}, index{7}}) {
+  // D = 12 has windows counted in blocks with the energies' early stop (narrower D counts every window whole).
+  for (const index dims : {index{1}, index{3}, index{7}, index{12}}) {
     for (const unsigned seed : {1u, 2u, 3u}) {
       const auto data = random_episodes(seed * 31u + static_cast<unsigned>(dims), 6, dims);
       for (const auto rule : {chunk_starts::valid, chunk_starts::every_step}) {
@@ -186,29 +187,42 @@ TEST_CASE("fast windows and calibration equal the literal algorithm on random da
 TEST_CASE("count_batch: exact counts equal the measure; a bracket below the target contains it") {
   const scale_round q;
   const dct2 t;
-  const auto data = random_episodes(11u, 3, 5);
+  // D = 5 counts every window whole; D = 12 counts long windows in blocks, stopping early with a bracket.
+  auto data = random_episodes(11u, 3, 5);
+  for (auto& e : random_episodes(12u, 3, 12)) data.push_back(e);
+  matrix_d smooth(50, 12);  // few non-zero rows per dimension: long windows are counted in blocks
+  for (index r = 0; r < smooth.rows(); ++r)
+    for (index c = 0; c < smooth.cols(); ++c)
+      smooth(r, c) = 0.3 * std::sin(0.05 * static_cast<double>(r) + static_cast<double>(c)) + 0.01 * static_cast<double>(r % 5);
+  data.push_back(smooth);
   for (const auto& episode : data) {
     const index n = episode.rows();
-    detail::dct_window_counter counter(episode, n + 30, q.scale());
-    for (const index h : {index{1}, index{2}, index{3}, index{7}, index{16}, index{29}}) {
+    detail::dct_window_counter counter(episode, n + 70, q.scale());
+    for (const index h : {index{1}, index{2}, index{3}, index{7}, index{16}, index{29}, index{45}, index{70}}) {
       std::vector<index> starts;
       for (index s = 0; s < n; s += 2) starts.push_back(s);
       std::vector<detail::dct_window_counter::batch_count> exact(starts.size()), below(starts.size());
       counter.count_batch(h, starts, 0.0, exact);  // target 0: every count exact
       std::vector<index> truth;
       for (const index s : starts) truth.push_back(q.count_nonzero<double>(t.forward(counter.view(s, h))));
-      // A target in the middle of the counts: windows stop early, below it or exact.
-      const double target = static_cast<double>(truth[truth.size() / 2]) + 0.5;
-      counter.count_batch(h, starts, target, below);
-      CAPTURE(h);
-      for (std::size_t i = 0; i < starts.size(); ++i) {
-        CAPTURE(i);
-        if (exact[i].unsure || below[i].unsure) continue;  // only the measure may decide those
-        CHECK(exact[i].lo == truth[i]);
-        CHECK(exact[i].hi == truth[i]);
-        CHECK(below[i].lo <= truth[i]);
-        CHECK(truth[i] <= below[i].hi);
-        CHECK((below[i].lo == below[i].hi || static_cast<double>(below[i].hi) < target));
+      // Targets in the middle and at the low end of the counts: windows stop early, below the target or exact (a low
+      // target is short work for the counter, and long windows then take the blocked path).
+      std::vector<index> sorted = truth;
+      std::sort(sorted.begin(), sorted.end());
+      for (const double target : {static_cast<double>(sorted[sorted.size() / 2]) + 0.5,
+                                  static_cast<double>(sorted[sorted.size() / 8]) + 0.5}) {
+        counter.count_batch(h, starts, target, below);
+        CAPTURE(h);
+        CAPTURE(target);
+        for (std::size_t i = 0; i < starts.size(); ++i) {
+          CAPTURE(i);
+          if (exact[i].unsure || below[i].unsure) continue;  // only the measure may decide those
+          CHECK(exact[i].lo == truth[i]);
+          CHECK(exact[i].hi == truth[i]);
+          CHECK(below[i].lo <= truth[i]);
+          CHECK(truth[i] <= below[i].hi);
+          CHECK((below[i].lo == below[i].hi || static_cast<double>(below[i].hi) < target));
+        }
       }
     }
   }
@@ -453,7 +467,7 @@ TEST_CASE("the counter prepares rows on demand: counts and bounds do not depend 
 
 TEST_CASE("fast windows equal the literal algorithm on random options, integer targets (ties) and scales") {
   std::mt19937 rng(2024);
-  std::uniform_int_distribution<index> dims(1, 5), len(1, 60), initial(1, 12), extra(0, 20), stride(1, 3);
+  std::uniform_int_distribution<index> dims(1, 12), len(1, 60), initial(1, 12), extra(0, 20), stride(1, 3);
   std::uniform_int_distribution<int> kind(0, 3), scale_pick(0, 2);
   std::normal_distribution<double> noise(0.0, 1.0);
   for (int trial = 0; trial < 150; ++trial) {

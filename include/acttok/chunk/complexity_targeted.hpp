@@ -93,18 +93,20 @@ enum class chunk_starts {
 /// Speed: with the tokenizer's measure for `dct2` + `scale_round` (tokenizer::measure()), `windows` and `fit` skip
 /// the lengths whose complexity provably stays below C (energy bounds from the DCT-II's diagonalisation of the
 /// second-difference operator: j non-zero rows above the mean need the j lowest weights' worth of each energy;
-/// monotone in H, so a few evaluations per start cover all short lengths), then grow all of an episode's starts
-/// level by level: the windows of one length are counted together, their columns side by side in one vectorized
-/// product per block of coefficient rows, each window stopping as soon as its count is provably below C or exact
-/// (detail::dct_window_counter::count_batch). A coefficient too close to a rounding boundary to decide is
-/// recounted by the measure. Buffers live on in the thread (no allocation per episode beyond the result). The
-/// windows are identical to the literal algorithm's (`detail::naive_targeted_windows`, which any other measure
-/// uses); bench_chunking times three ways on the shared datasets at levels 1–4 (bench/RESULTS.md): against the
-/// literal algorithm with every window's DCT planned afresh, 10.5–66× on pusht, 11–36× on robosuite, 6.6–15× on
-/// unitree_g1, 2.6–20× on the 10-step episodes of bridge_octo_debug; against the same algorithm on dct2's cached
-/// plans, 0.85–6.0× (session 4, two runs). What bounds it: the lengths between the provable skip (40–83% of the
-/// crossing length) and the crossing have counts within a factor 2 of C, which the energy bounds do not separate
-/// from C, so their low-frequency rows must be computed; at levels 1–2 a fixed cost per start and per episode remains.
+/// monotone in H, so a few evaluations per start cover all short lengths; lengths with H·D < C need none), then
+/// grow all of an episode's starts level by level: the windows of one length are counted together, their columns
+/// side by side in one vectorized product per block of coefficient rows (long windows of wide actions stop as soon
+/// as their count is provably below C or exact; the others are computed whole, which is cheaper there;
+/// detail::dct_window_counter::count_batch). A coefficient too close to a rounding boundary to decide is recounted by
+/// the measure. The padded rows and prefix sums are prepared only as far as windows reach, and buffers live on in the
+/// thread (no allocation per episode beyond the result). The windows are identical to the literal algorithm's
+/// (`detail::naive_targeted_windows`, which any other measure uses); bench_chunking times three ways on the shared
+/// datasets at levels 1–4 (bench/RESULTS.md): against the literal algorithm with every window's DCT planned afresh,
+/// 11.7–67× on pusht, 13–38× on robosuite, 7.1–14× on unitree_g1, 5.5–23× on the 10-step episodes of
+/// bridge_octo_debug; against the same algorithm on dct2's cached plans, 1.8–6.1× (session 5, two runs). What bounds
+/// it: the lengths between the provable skip (40–83% of the crossing length) and the crossing have counts within a
+/// factor 2 of C, which the energy bounds do not separate from C, so their low-frequency rows must be computed; at
+/// levels 1–2 a fixed cost per start and per episode remains.
 /// @see Stable-FAST (papers/stable-fast.txt) §4, Algorithm 1, Appendix D
 class complexity_targeted_chunker {
  public:

@@ -457,18 +457,15 @@ class dct_window_counter {
       const double* from = episode.data() + r * episode.outerStride();  // a row: D adjacent values
       std::copy(from, from + d, padded_.data() + r * d);
     }
-    for (auto* v : {&ps_, &p0_, &p1_, &p2_}) v->resize(static_cast<std::size_t>((rows_ + 1) * d));
-    std::fill_n(ps_.data(), ds, 0.0);
-    std::fill_n(p0_.data(), ds, 0.0);
-    std::fill_n(p1_.data(), ds, 0.0);
-    std::fill_n(p2_.data(), ds, 0.0);
+    for (auto* v : {&ps_, &p0_, &p1_, &p2_}) {
+      v->resize(static_cast<std::size_t>((rows_ + 1) * d));
+      std::fill_n(v->data(), ds, 0.0);  // the sums before row 0
+    }
     abs_sum_.assign(ds, 0.0);
     margin_.resize(4 * ds);
     // Padding repeats row N − 1, so the episode's rows hold every value's magnitude: max|x| (and every length's
     // rounding bounds, length_info) do not depend on how many rows get prepared.
-    max_abs_ = 0;
-    for (index r = 0; r < n_; ++r)
-      for (index c = 0; c < d; ++c) max_abs_ = std::max(max_abs_, std::abs(padded_[static_cast<std::size_t>(r * d + c)]));
+    max_abs_ = episode.cwiseAbs().maxCoeff();
     prepared_ = 0;
     ++epoch_;
     if (lengths_.size() < static_cast<std::size_t>(rows_ + 1)) lengths_.resize(static_cast<std::size_t>(rows_ + 1));
@@ -489,7 +486,8 @@ class dct_window_counter {
   }
 
   /// An upper bound on the count of every window [t, t + h'), 1 ≤ h' ≤ h (never below the measure's count), so
-  /// non-decreasing in h; it stops once the bound reaches `limit` (and then returns a value ≥ limit).
+  /// non-decreasing in h (preparing more rows only widens the rounding margins, so a later call never gives less); it
+  /// stops once the bound reaches `limit` (and then returns a value ≥ limit).
   /// Per dimension: the mean row, plus at most j rows above it, where j rows need (in units of τ²) energy at
   /// least j in Σ_{k≥1} X_k² = Σx² − (Σx)²/h, at least Σ_{i≤j} μ_i in Σ μ_k X_k² = Σ(Δx)² and at least
   /// Σ_{i≤j} μ_i² in Σ μ_k² X_k² = ‖Lx‖² (the cheapest rows are the lowest, μ increasing), so the largest j
@@ -575,8 +573,8 @@ class dct_window_counter {
 
   // Prepares rows [prepared_, r) and a little beyond (geometric growth, capped at rows_): padding copies of row
   // N − 1, the prefix sums (one row per time so that a window's D values are adjacent) of x, x², (Δx)² and (Δ²x)²,
-  // and the margins for the prepared extent. Differences take rows past the end as repeats of row N − 1, so a prefix
-  // sum never depends on how far the rows go (the terms a window reads lie inside it).
+  // and the margins for the prepared extent. Differences take rows past the end as repeats of row N − 1 whatever
+  // rows_ is, so a prefix sum never depends on how far the rows go (the terms a window reads lie inside it).
   void prepare_to(index r) {
     if (r <= prepared_) return;
     const index from = prepared_, to = std::min(rows_, std::max(r, prepared_ + prepared_ / 2 + 8));
@@ -595,7 +593,7 @@ class dct_window_counter {
       double* __restrict q1 = p0_.data() + at + static_cast<std::size_t>(d);
       double* __restrict a1 = p1_.data() + at + static_cast<std::size_t>(d);
       double* __restrict b1 = p2_.data() + at + static_cast<std::size_t>(d);
-      if (i >= n - 1) {  // the last row and its repeats: both differences are 0
+      if (i >= n - 1) {  // the last row and its repeats: both differences are 0, a loop without them
         ACTTOK_CHUNK_NO_ALIAS
         for (index c = 0; c < d; ++c) {
           const double x = x0[c];

@@ -49,6 +49,10 @@ add_test(NAME consumer.find_package
          COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumers/installed
                  -DBINARY=${consumer_dir}/installed -DPREFIX=${consumer_dir}/prefix
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumers/build_consumer.cmake)
+add_test(NAME consumer.extern_templates
+         COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumers/extern_templates
+                 -DBINARY=${consumer_dir}/extern_templates -DACTTOK_DIR=${PROJECT_SOURCE_DIR} -DEXTERN_TEMPLATES=ON
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/consumers/build_consumer.cmake)
 set_tests_properties(consumer.install PROPERTIES FIXTURES_SETUP acttok_installed)
 set_tests_properties(consumer.find_package PROPERTIES FIXTURES_REQUIRED acttok_installed)
 

@@ -5,6 +5,7 @@
 #include "common.hpp"
 
 #include <acttok/chunk/fixed.hpp>
+#include <acttok/core/parallel.hpp>
 #include <acttok/io/csv.hpp>
 #include <acttok/metrics/smoothness.hpp>
 #include <acttok/metrics/token_stats.hpp>
@@ -45,16 +46,11 @@ struct fit_cli {
 };
 
 void run_fit(const fit_cli& o) {
-  // fast-hf (the Hugging Face compatible FAST) is fit-only: compare measures the native paradigms.
-  const auto names = o.paradigm == "fast-hf" ? std::vector<std::string>{"fast-hf"} : parse_paradigms(o.paradigm);
+  const auto names = parse_paradigms(o.paradigm);
   if (names.size() != 1) throw usage_error("--paradigm: expected one paradigm, got " + std::to_string(names.size()));
   const labeled_dataset data = load_dataset(o.data, o.synth);
-  paradigm_options po;
-  po.horizon = o.horizon;
-  po.stride = o.stride;
-  po.vocab_size = o.vocab_size;
-  po.scale = o.scale;
-  any_tokenizer tok = any_tokenizer::make(names.front(), po);
+  any_tokenizer tok = any_tokenizer::make_with(
+      names.front(), {{"horizon", o.horizon}, {"stride", o.stride}, {"vocab_size", o.vocab_size}, {"scale", o.scale}});
   const stopwatch sw;
   {
     report::progress_bar bar("fit " + names.front(), 1);
@@ -79,6 +75,7 @@ struct encode_cli {
   std::string data;
   std::optional<index> horizon;
   std::optional<index> stride;
+  unsigned threads = 0;
 };
 
 void run_encode(const encode_cli& o) {
@@ -90,27 +87,46 @@ void run_encode(const encode_cli& o) {
   const index h = o.horizon.value_or(tok.max_length());
   const index s = o.stride.value_or(h);
   const fixed_chunker chunker(h, s);  // chunk exactly as asked, whatever chunker the tokenizer trained with
+  struct item {
+    std::size_t episode;
+    window w;
+  };
+  std::vector<item> items;
+  for (std::size_t k = 0; k < data.episodes.size(); ++k)
+    for (const window w : chunker.windows(data.episodes[k].rows())) items.push_back({k, w});
+  report::progress_bar bar("encode", items.size());
+  // Blocks of chunks encoded on the thread pool and written in order: output streams while large files are encoded,
+  // and the first chunk the tokenizer refuses (in file order) is the one reported.
+  constexpr std::size_t block = 8192;
+  std::vector<std::string> lines(std::min(block, items.size()));
+  std::vector<std::string> errors(lines.size());
   std::string out;
-  std::size_t chunks = 0;
-  for (const auto& e : data.episodes) chunks += chunker.windows(e.rows()).size();
-  report::progress_bar bar("encode", chunks);
-  for (std::size_t k = 0; k < data.episodes.size(); ++k) {
-    const matrix_d& e = data.episodes[k];
-    for (const window w : chunker.windows(e.rows())) {
+  for (std::size_t first = 0; first < items.size(); first += block) {
+    const std::size_t n = std::min(block, items.size() - first);
+    detail::parallel_for(n, o.threads, [&](std::size_t i) {
+      const item& it = items[first + i];
+      errors[i].clear();
       try {
-        out += code_to_json(tok.encode(extract_window<double>(e, w)));
+        lines[i] = code_to_json(tok.encode(extract_window<double>(data.episodes[it.episode], it.w)));
       } catch (const acttok::error& err) {
-        detail::raise<invalid_input>("encode: ", o.data, ": episode ", k, ", chunk at step ", w.start, ": ", err.what());
+        errors[i] = err.what();
       }
-      out += '\n';
-      if (out.size() > (1U << 16)) {  // stream in blocks: large files must not sit in memory twice
+    });
+    out.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!errors[i].empty()) {
         std::fwrite(out.data(), 1, out.size(), stdout);
-        out.clear();
+        std::fflush(stdout);
+        const item& it = items[first + i];
+        detail::raise<invalid_input>("encode: ", o.data, ": episode ", it.episode, ", chunk at step ", it.w.start,
+                                     ": ", errors[i]);
       }
-      bar.advance();
+      out += lines[i];
+      out += '\n';
     }
+    std::fwrite(out.data(), 1, out.size(), stdout);
+    bar.advance(n);
   }
-  std::fwrite(out.data(), 1, out.size(), stdout);
   std::fflush(stdout);
 }
 
@@ -335,6 +351,7 @@ void add_encode_command(CLI::App& app) {
   cmd->add_option("--data", o->data, "Dataset file (.csv, .npy, .npz, .h5/.hdf5), used as given")->required();
   cmd->add_option("--horizon", o->horizon, "Chunk length H (default: the tokenizer's)")->check(CLI::PositiveNumber);
   cmd->add_option("--stride", o->stride, "Chunks start every S steps (default: H)")->check(CLI::PositiveNumber);
+  cmd->add_option("--threads", o->threads, "Worker threads (0: all hardware threads)");
   cmd->callback([o] { run_encode(*o); });
 }
 

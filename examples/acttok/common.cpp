@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <limits>
 
@@ -33,65 +34,6 @@ std::string dataset_source(const std::optional<std::string>& file, const synthet
   return file ? *file : "built-in synthetic demonstrations (" + synth.preset + ")";
 }
 
-any_tokenizer make_paradigm(const std::string& name, const paradigm_options& po, bool saturate) {
-  if (saturate && name == "fast") {
-    fast_options f;
-    f.horizon = po.horizon;
-    f.stride = po.stride;
-    f.scale = po.scale;
-    f.vocab_size = po.vocab_size;
-    f.symbols = out_of_range::saturate;
-    return {"fast", make_fast(f)};
-  }
-  if (saturate && name == "stable-fast") {
-    stable_fast_options so;
-    so.chunker.initial_length = po.horizon;
-    so.chunker.stride = po.stride;
-    so.scale = po.scale;
-    so.vocab_size = po.vocab_size;
-    so.symbols = out_of_range::saturate;
-    return {"stable-fast", make_stable_fast(so)};
-  }
-  if (saturate && name == "bspline") {
-    // make_bspline's settings, with the bins clipping values outside the range fitted on the training data.
-    const index degree = std::min<index>(4, std::max<index>(po.horizon - 1, 0));
-    const index ctrl = std::max(degree + 1, (po.horizon + 1) / 2);
-    uniform_bins::options bins;
-    bins.bins = 256;
-    bins.conv = uniform_bins::convention::plain;
-    bins.fit_range = true;
-    bins.clip_out_of_range = true;
-    return {"bspline", bspline_tokenizer(quantile_normalizer{}, fixed_chunker(po.horizon, po.stride),
-                                         bspline(bspline::options{.degree = degree, .control_points = ctrl}),
-                                         uniform_bins(bins), direct{})};
-  }
-  return any_tokenizer::make(name, po);
-}
-
-index symbols_beyond_alphabet(const any_tokenizer& tok, const matrix_d& chunk) {
-  const auto count = [&](const auto& t) -> index {
-    const auto alphabet = t.quantizer().alphabet();
-    if (!alphabet) return 0;
-    // The tokenizer's own normalizer and transform, and FAST's rounding (ties to even, as nearbyint does).
-    const matrix_d c = t.transform().forward(t.normalizer().normalize(chunk));
-    const double g = t.quantizer().scale();
-    index n = 0;
-    for (index i = 0; i < c.size(); ++i) {
-      const double s = std::nearbyint(g * c.data()[i]);
-      n += s < alphabet->lo || s > alphabet->hi ? 1 : 0;
-    }
-    return n;
-  };
-  if (const auto* b = tok.get<bspline_tokenizer>()) {
-    const matrix_d c = b->transform().forward(b->normalizer().normalize(chunk));
-    const double lo = b->quantizer().lo(), hi = b->quantizer().hi();
-    return static_cast<index>((c.array() < lo || c.array() > hi).count());
-  }
-  if (const auto* f = tok.get<fast>()) return count(*f);
-  if (const auto* s = tok.get<stable_fast>()) return count(*s);
-  return 0;
-}
-
 any_tokenizer load_tokenizer(const std::string& path) { return any_tokenizer::load(path); }
 
 std::vector<std::string> split_list(std::string_view text, std::string_view what) {
@@ -113,18 +55,14 @@ std::vector<std::string> split_list(std::string_view text, std::string_view what
 }
 
 std::vector<std::string> parse_paradigms(std::string_view text) {
+  const std::vector<std::string> registered = any_tokenizer::names();
+  if (text == "all") return registered;
   std::string known;
-  for (const auto n : any_tokenizer::paradigm_names) known += (known.empty() ? "" : ", ") + std::string(n);
-  if (text == "all") {
-    std::vector<std::string> all;
-    for (const auto n : any_tokenizer::paradigm_names) all.emplace_back(n);
-    return all;
-  }
+  for (const auto& n : registered) known += (known.empty() ? "" : ", ") + n;
   auto names = split_list(text, "--paradigms");
   for (std::size_t i = 0; i < names.size(); ++i) {
     const auto& n = names[i];
-    if (std::find(std::begin(any_tokenizer::paradigm_names), std::end(any_tokenizer::paradigm_names), n) ==
-        std::end(any_tokenizer::paradigm_names))
+    if (std::find(registered.begin(), registered.end(), n) == registered.end())
       throw usage_error("--paradigms: unknown paradigm '" + n + "', expected one of " + known + " (or all)");
     if (std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(i), n) !=
         names.begin() + static_cast<std::ptrdiff_t>(i))
@@ -134,8 +72,21 @@ std::vector<std::string> parse_paradigms(std::string_view text) {
 }
 
 std::string code_to_json(const any_code& code) {
+  if (const auto* ids = std::get_if<std::vector<token_id>>(&code)) {
+    // The same text as nlohmann's dump ("[1,2,3]"), without building a JSON value per chunk.
+    std::string s(ids->size() * 12 + 2, '\0');
+    char* p = s.data();
+    *p++ = '[';
+    for (std::size_t i = 0; i < ids->size(); ++i) {
+      if (i > 0) *p++ = ',';
+      p = std::to_chars(p, s.data() + s.size(), (*ids)[i]).ptr;
+    }
+    *p++ = ']';
+    s.resize(static_cast<std::size_t>(p - s.data()));
+    return s;
+  }
   // nlohmann writes doubles in shortest round-trip form, so `decode` reads back the very same reals.
-  return std::visit([](const auto& v) { return nlohmann::json(v).dump(); }, code);
+  return nlohmann::json(std::get<std::vector<double>>(code)).dump();
 }
 
 any_code code_from_json(std::string_view line, std::size_t line_number, bool discrete) {

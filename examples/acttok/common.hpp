@@ -31,17 +31,6 @@ struct synthetic_choice {
 /// Where a dataset came from, for reports: the file path, or "built-in synthetic (<preset>)".
 [[nodiscard]] std::string dataset_source(const std::optional<std::string>& file, const synthetic_choice& synth);
 
-/// An unfitted tokenizer of a named paradigm. With `saturate`, FAST and Stable-FAST clamp quantized coefficients
-/// beyond their fitted alphabet, and bspline control points beyond its fitted bin range, instead of refusing the
-/// chunk (the library's default is to refuse); the other paradigms ignore it.
-/// @throws invalid_input for an unknown name
-[[nodiscard]] any_tokenizer make_paradigm(const std::string& name, const paradigm_options& po, bool saturate);
-
-/// How many quantized coefficients of the raw `chunk` fall outside a FAST-family tokenizer's fitted alphabet, or
-/// bspline control points outside its fitted bin range (what saturation clamps, or what a strict tokenizer refuses);
-/// 0 for paradigms without one.
-[[nodiscard]] index symbols_beyond_alphabet(const any_tokenizer& tok, const matrix_d& chunk);
-
 /// Loads `--tokenizer PATH`: an acttok tokenizer file (any paradigm), or a directory holding a Hugging Face FAST
 /// tokenizer (tokenizer.json + processor_config.json).
 /// @throws format_error naming the file and the problem

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// acttok: umbrella header — every public header (io/hdf5.hpp is separate: it needs the HDF5 library).
+// acttok: umbrella header — every public header of the library. Separate: io/hdf5.hpp (it needs the HDF5
+// library) and report/ (the tables, SVG charts and progress bars of the command-line tool).
 #pragma once
 
 #include "acttok/any_tokenizer.hpp"
@@ -17,6 +18,9 @@
 #include "acttok/codec/logits.hpp"
 #include "acttok/codec/passthrough.hpp"
 #include "acttok/codec/residual_vq.hpp"
+#include "acttok/compare/engine.hpp"
+#include "acttok/compare/json.hpp"
+#include "acttok/compare/report.hpp"
 #include "acttok/core/checksum.hpp"
 #include "acttok/core/error.hpp"
 #include "acttok/core/file.hpp"
@@ -25,6 +29,7 @@
 #include "acttok/core/serialize.hpp"
 #include "acttok/core/types.hpp"
 #include "acttok/data/synthetic.hpp"
+#include "acttok/extern_templates.hpp"
 #include "acttok/hf.hpp"
 #include "acttok/io/csv.hpp"
 #include "acttok/io/labeled_dataset.hpp"
@@ -46,10 +51,8 @@
 #include "acttok/quantize/scale_round.hpp"
 #include "acttok/quantize/standardize.hpp"
 #include "acttok/quantize/uniform_bins.hpp"
-#include "acttok/report/charts.hpp"
-#include "acttok/report/progress.hpp"
-#include "acttok/report/svg.hpp"
-#include "acttok/report/table.hpp"
+#include "acttok/registry/options.hpp"
+#include "acttok/registry/paradigm_list.hpp"
 #include "acttok/tokenizer.hpp"
 #include "acttok/transform/bspline.hpp"
 #include "acttok/transform/concepts.hpp"

@@ -2,12 +2,16 @@
 // acttok: a type-erased tokenizer so a program picks the paradigm at run time (the comparison tool does).
 #pragma once
 
-#include "acttok/hf.hpp"
-#include "acttok/paradigms.hpp"
+#include "acttok/registry/paradigm_list.hpp"
 
+#include <filesystem>
 #include <memory>
+#include <mutex>
+#include <optional>
+#include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -16,32 +20,70 @@ namespace acttok {
 /// A code of any paradigm: token ids (discrete codecs) or reals (continuous codes).
 using any_code = std::variant<std::vector<token_id>, std::vector<double>>;
 
-/// Options shared by every paradigm when built by name; each paradigm reads what applies to it.
-struct paradigm_options {
-  index horizon = 10;             ///< chunk length H (Stable-FAST: the initial length of its calibration)
-  index stride = 1;               ///< training chunks start every `stride` steps
-  std::int64_t vocab_size = 1024; ///< BPE vocabulary (fast, stable-fast)
-  double scale = 10.0;            ///< γ (fast, stable-fast)
-};
-
 /// Any tokenizer<...> behind one run-time interface. Copyable (deep copy), const methods are thread-safe like the
 /// wrapped tokenizer's.
 class any_tokenizer {
  public:
-  /// The paradigm names `make` accepts, in the comparison tool's order.
-  static constexpr std::string_view paradigm_names[] = {"fast", "stable-fast", "vq", "binning", "fourier-flow",
-                                                        "bspline"};
-
   /// Wraps a concrete tokenizer under a paradigm name.
   template <class Tok>
   any_tokenizer(std::string name, Tok tok) : self_(std::make_shared<model<Tok>>(std::move(name), std::move(tok))) {}
 
-  /// An unfitted tokenizer of a named paradigm. @throws invalid_input for an unknown name (listing the known ones)
-  [[nodiscard]] static any_tokenizer make(std::string_view paradigm, const paradigm_options& o = {});
+  /// One paradigm as the run-time registry knows it (built from its descriptor; see registry/paradigm_list.hpp).
+  struct paradigm_entry {
+    std::string name;
+    std::string summary;
+    bool discrete = true;
+    std::vector<std::pair<std::string, std::string>> options;  ///< option names with one line of documentation
+    json defaults;                                              ///< every option with its default value
+    any_tokenizer (*make)(const json& options) = nullptr;
+    bool (*matches)(const json& file_content) = nullptr;        ///< the file's policy kinds are this paradigm's
+    any_tokenizer (*from_file)(const json& file, const std::filesystem::path& path) = nullptr;
+    any_tokenizer (*load_directory)(const std::filesystem::path& dir) = nullptr;  ///< nullptr: no directory form
+  };
 
-  /// Loads any acttok tokenizer file, choosing the paradigm from the policy kinds it records, or a Hugging Face
-  /// FAST directory (tokenizer.json + processor_config.json) as "fast-hf".
+  /// Every paradigm: the built-in ones (in the comparison tool's order), then those added by register_paradigm.
+  /// Templates only so that a program that never asks instantiates none of the paradigms.
+  template <class List = builtin_paradigms>
+  [[nodiscard]] static std::vector<paradigm_entry> paradigms();
+
+  /// The paradigm names `make` accepts, in the order of paradigms().
+  template <class List = builtin_paradigms>
+  [[nodiscard]] static std::vector<std::string> names();
+
+  /// The registry entry of a paradigm. @throws invalid_input for an unknown name (listing the known ones)
+  template <class List = builtin_paradigms>
+  [[nodiscard]] static paradigm_entry paradigm(std::string_view name);
+
+  /// An unfitted tokenizer of a named paradigm; `options` is a JSON object of that paradigm's option names (the
+  /// fields of its *_options struct; absent ones keep their defaults).
+  /// @throws invalid_input for an unknown name, an option the paradigm does not have, or a bad value
+  template <class List = builtin_paradigms>
+  [[nodiscard]] static any_tokenizer make(std::string_view paradigm, const json& options = json::object()) {
+    return any_tokenizer::paradigm<List>(paradigm).make(options);
+  }
+
+  /// Like make, but `settings` may hold options the paradigm does not have (a front end's settings shared by every
+  /// paradigm, e.g. horizon and vocab_size): it takes those among its options and ignores the others.
+  /// @throws invalid_input for an unknown name or a bad value
+  template <class List = builtin_paradigms>
+  [[nodiscard]] static any_tokenizer make_with(std::string_view paradigm, const json& settings) {
+    const auto entry = any_tokenizer::paradigm<List>(paradigm);
+    json options = json::object();
+    for (const auto& [option, doc] : entry.options)
+      if (settings.is_object() && settings.contains(option)) options[option] = settings[option];
+    return entry.make(options);
+  }
+
+  /// Adds a paradigm described like the built-in ones (name, summary, tokenizer_type, options_type, make, fields)
+  /// to the run-time registry, so that make, names and load know it. Thread-safe.
+  /// @throws invalid_input if a paradigm of that name exists
+  template <class P, class List = builtin_paradigms>
+  static void register_paradigm();
+
+  /// Loads any acttok tokenizer file, choosing the paradigm from the policy kinds it records, or a directory of a
+  /// paradigm that has one (a Hugging Face FAST directory: tokenizer.json + processor_config.json, as "fast-hf").
   /// @throws format_error if the file is damaged or matches no known paradigm
+  template <class List = builtin_paradigms>
   [[nodiscard]] static any_tokenizer load(const std::filesystem::path& path);
 
   [[nodiscard]] const std::string& name() const noexcept { return self_->name; }
@@ -57,11 +99,41 @@ class any_tokenizer {
   [[nodiscard]] std::vector<window> windows(const matrix_d& episode) const { return self_->windows(episode); }
   [[nodiscard]] std::vector<matrix_d> chunk(const matrix_d& episode) const { return self_->chunk(episode); }
   [[nodiscard]] any_code encode(const matrix_d& chunk) const { return self_->encode(chunk); }
+  /// Encodes many chunks on `threads` workers (0: all); results in input order.
+  [[nodiscard]] std::vector<any_code> encode_batch(std::span<const matrix_d> chunks, unsigned threads = 0) const {
+    return self_->encode_batch(chunks, threads);
+  }
+  /// Symbols of a raw chunk that fall outside what the tokenizer was fitted on (the fitted alphabet or bin range);
+  /// 0 for paradigms without one. What `symbols = saturate` clamps and `error` refuses.
+  [[nodiscard]] index out_of_range_symbols(const matrix_d& chunk) const { return self_->out_of_range_symbols(chunk); }
   [[nodiscard]] result<matrix_d> try_decode(const any_code& code, const decode_options& opt = {}) const {
     return self_->try_decode(code, opt);
   }
   [[nodiscard]] matrix_d decode(const any_code& code, const decode_options& opt = {}) const {
     return try_decode(code, opt).value();
+  }
+  /// Decodes many codes on `threads` workers (0: all); each result says why its code failed, if it did.
+  [[nodiscard]] std::vector<result<matrix_d>> try_decode_batch(std::span<const any_code> codes,
+                                                               const decode_options& opt = {},
+                                                               unsigned threads = 0) const {
+    std::vector<std::optional<result<matrix_d>>> tmp(codes.size());
+    detail::parallel_for(codes.size(), threads, [&](std::size_t i) { tmp[i].emplace(try_decode(codes[i], opt)); });
+    std::vector<result<matrix_d>> out;
+    out.reserve(codes.size());
+    for (auto& r : tmp) out.push_back(std::move(*r));
+    return out;
+  }
+  /// try_decode_batch, throwing decode_error for the first bad code (by position).
+  [[nodiscard]] std::vector<matrix_d> decode_batch(std::span<const any_code> codes, const decode_options& opt = {},
+                                                   unsigned threads = 0) const {
+    auto results = try_decode_batch(codes, opt, threads);
+    std::vector<matrix_d> out;
+    out.reserve(results.size());
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      if (!results[i]) detail::raise<decode_error>("any_tokenizer::decode_batch: code ", i, ": ", results[i].reason());
+      out.push_back(std::move(results[i]).value());
+    }
+    return out;
   }
   /// Raw actions → the normalized space the tokenizer works in (where the comparison measures errors).
   [[nodiscard]] matrix_d normalize(const matrix_d& x) const { return self_->normalize(x); }
@@ -96,6 +168,8 @@ class any_tokenizer {
     [[nodiscard]] virtual std::vector<window> windows(const matrix_d&) const = 0;
     [[nodiscard]] virtual std::vector<matrix_d> chunk(const matrix_d&) const = 0;
     [[nodiscard]] virtual any_code encode(const matrix_d&) const = 0;
+    [[nodiscard]] virtual std::vector<any_code> encode_batch(std::span<const matrix_d>, unsigned) const = 0;
+    [[nodiscard]] virtual index out_of_range_symbols(const matrix_d&) const = 0;
     [[nodiscard]] virtual result<matrix_d> try_decode(const any_code&, const decode_options&) const = 0;
     [[nodiscard]] virtual matrix_d normalize(const matrix_d&) const = 0;
     [[nodiscard]] virtual index complexity(const matrix_d&) const = 0;
@@ -121,6 +195,14 @@ class any_tokenizer {
     std::vector<window> windows(const matrix_d& e) const override { return tok.windows(e); }
     std::vector<matrix_d> chunk(const matrix_d& e) const override { return tok.chunk(e); }
     any_code encode(const matrix_d& c) const override { return tok.encode(c); }
+    std::vector<any_code> encode_batch(std::span<const matrix_d> chunks, unsigned threads) const override {
+      auto codes = tok.encode_batch(chunks, threads);
+      std::vector<any_code> out;
+      out.reserve(codes.size());
+      for (auto& c : codes) out.emplace_back(std::move(c));
+      return out;
+    }
+    index out_of_range_symbols(const matrix_d& chunk) const override { return tok.out_of_range_symbols(chunk); }
     result<matrix_d> try_decode(const any_code& code, const decode_options& o) const override {
       const auto* v = std::get_if<std::vector<value>>(&code);
       if (v == nullptr)
@@ -141,61 +223,121 @@ class any_tokenizer {
     return *self_;
   }
 
-  template <class Tok>
-  [[nodiscard]] static bool kinds_match(const json& content) {
-    const auto kind_of = [&](const char* section) -> std::string {
-      if (!content.contains(section) || !content[section].is_object() || !content[section].contains("kind")) return {};
-      const auto& k = content[section]["kind"];
-      return k.is_string() ? k.get<std::string>() : std::string{};
-    };
-    return kind_of("normalizer") == Tok::normalizer_type::kind && kind_of("chunker") == Tok::chunker_type::kind &&
-           kind_of("transform") == Tok::transform_type::kind && kind_of("quantizer") == Tok::quantizer_type::kind &&
-           kind_of("codec") == Tok::codec_type::kind;
-  }
-
   std::shared_ptr<concept_t> self_;
 };
 
-inline any_tokenizer any_tokenizer::make(std::string_view paradigm, const paradigm_options& o) {
-  if (paradigm == "fast")
-    return {"fast", make_fast({.horizon = o.horizon, .stride = o.stride, .scale = o.scale, .vocab_size = o.vocab_size})};
-  if (paradigm == "stable-fast") {
-    stable_fast_options so;
-    so.chunker.initial_length = o.horizon;
-    so.chunker.stride = o.stride;
-    so.scale = o.scale;
-    so.vocab_size = o.vocab_size;
-    return {"stable-fast", make_stable_fast(so)};
-  }
-  if (paradigm == "vq") return {"vq", make_vq({.horizon = o.horizon, .stride = o.stride})};
-  if (paradigm == "binning") return {"binning", make_binning({.horizon = o.horizon, .stride = o.stride})};
-  if (paradigm == "fourier-flow")
-    return {"fourier-flow", make_fourier_flow({.horizon = o.horizon, .stride = o.stride})};
-  if (paradigm == "bspline") return {"bspline", make_bspline({.horizon = o.horizon, .stride = o.stride})};
-  if (paradigm == "fast-hf")
-    return {"fast-hf",
-            make_fast_hf({.horizon = o.horizon, .stride = o.stride, .scale = o.scale, .vocab_size = o.vocab_size})};
-  std::string known;
-  for (const auto n : paradigm_names) known += (known.empty() ? "" : ", ") + std::string(n);
-  known += " (or fast-hf, the Hugging Face compatible FAST)";
-  detail::raise<invalid_input>("any_tokenizer::make: unknown paradigm '", paradigm, "', expected one of ", known);
+namespace detail {
+
+/// The paradigms added at run time by any_tokenizer::register_paradigm (the built-in ones come from the list).
+struct registered_paradigms {
+  std::mutex mutex;
+  std::vector<any_tokenizer::paradigm_entry> entries;
+};
+[[nodiscard]] inline registered_paradigms& user_paradigms() {
+  static registered_paradigms table;
+  return table;
 }
 
-inline any_tokenizer any_tokenizer::load(const std::filesystem::path& path) {
-  if (std::filesystem::is_directory(path)) return {"fast-hf", import_hf(path)};
+template <class P>
+[[nodiscard]] bool kinds_match(const json& content) {
+  using Tok = typename P::tokenizer_type;
+  const auto kind_of = [&](const char* section) -> std::string {
+    if (!content.is_object() || !content.contains(section) || !content[section].is_object() ||
+        !content[section].contains("kind"))
+      return {};
+    const auto& k = content[section]["kind"];
+    return k.is_string() ? k.get<std::string>() : std::string{};
+  };
+  return kind_of("normalizer") == Tok::normalizer_type::kind && kind_of("chunker") == Tok::chunker_type::kind &&
+         kind_of("transform") == Tok::transform_type::kind && kind_of("quantizer") == Tok::quantizer_type::kind &&
+         kind_of("codec") == Tok::codec_type::kind;
+}
+
+template <class P>
+[[nodiscard]] any_tokenizer::paradigm_entry entry_of() {
+  using Tok = typename P::tokenizer_type;
+  using options = paradigm_option_set<P>;
+  any_tokenizer::paradigm_entry e;
+  e.name = std::string(P::name);
+  e.summary = std::string(P::summary);
+  e.discrete = std::same_as<typename Tok::code_value, token_id>;
+  e.options = options::documented();
+  e.defaults = options::to_json(typename P::options_type{});
+  e.make = [](const json& o) {
+    return any_tokenizer(std::string(P::name), P::make(options::from_json(o, "any_tokenizer::make")));
+  };
+  e.matches = &kinds_match<P>;
+  e.from_file = [](const json& file, const std::filesystem::path& path) {
+    return naming_file(path, "any_tokenizer::load",
+                       [&] { return any_tokenizer(std::string(P::name), Tok::from_json(file)); });
+  };
+  if constexpr (requires(const std::filesystem::path& dir) { P::load_directory(dir); })
+    e.load_directory = [](const std::filesystem::path& dir) {
+      return any_tokenizer(std::string(P::name), P::load_directory(dir));
+    };
+  return e;
+}
+
+template <class... P>
+[[nodiscard]] std::vector<any_tokenizer::paradigm_entry> entries_of(paradigm_list<P...>) {
+  return {entry_of<P>()...};
+}
+
+}  // namespace detail
+
+template <class List>
+std::vector<any_tokenizer::paradigm_entry> any_tokenizer::paradigms() {
+  static const std::vector<paradigm_entry> builtin = detail::entries_of(List{});
+  std::vector<paradigm_entry> all = builtin;
+  auto& user = detail::user_paradigms();
+  const std::scoped_lock lock(user.mutex);
+  all.insert(all.end(), user.entries.begin(), user.entries.end());
+  return all;
+}
+
+template <class List>
+std::vector<std::string> any_tokenizer::names() {
+  std::vector<std::string> out;
+  for (auto& e : paradigms<List>()) out.push_back(std::move(e.name));
+  return out;
+}
+
+template <class List>
+any_tokenizer::paradigm_entry any_tokenizer::paradigm(std::string_view name) {
+  auto all = paradigms<List>();
+  std::string known;
+  for (auto& e : all) {
+    if (e.name == name) return std::move(e);
+    known += (known.empty() ? "" : ", ") + e.name;
+  }
+  detail::raise<invalid_input>("any_tokenizer: unknown paradigm '", name, "', expected one of ", known);
+}
+
+template <class P, class List>
+void any_tokenizer::register_paradigm() {
+  auto entry = detail::entry_of<P>();
+  for (const auto& e : paradigms<List>())
+    if (e.name == entry.name)
+      detail::raise<invalid_input>("any_tokenizer::register_paradigm: a paradigm named '", entry.name,
+                                   "' is already registered");
+  auto& user = detail::user_paradigms();
+  const std::scoped_lock lock(user.mutex);
+  user.entries.push_back(std::move(entry));
+}
+
+template <class List>
+any_tokenizer any_tokenizer::load(const std::filesystem::path& path) {
+  const auto all = paradigms<List>();
+  if (std::filesystem::is_directory(path)) {
+    for (const auto& e : all)
+      if (e.load_directory != nullptr) return e.load_directory(path);
+    detail::raise<format_error>("any_tokenizer::load: '", path.string(),
+                                "' is a directory, and no paradigm reads directories");
+  }
   const json j = detail::read_json_file(path, "any_tokenizer::load");
   const json content = j.is_object() && j.contains("tokenizer") ? j["tokenizer"] : json::object();
-  const auto attempt = [&]<class Tok>(const char* name) -> std::optional<any_tokenizer> {
-    if (!kinds_match<Tok>(content)) return std::nullopt;
-    return detail::naming_file(path, "any_tokenizer::load", [&] { return any_tokenizer(name, Tok::from_json(j)); });
-  };
-  if (auto t = attempt.template operator()<fast>("fast")) return *t;
-  if (auto t = attempt.template operator()<stable_fast>("stable-fast")) return *t;
-  if (auto t = attempt.template operator()<vq>("vq")) return *t;
-  if (auto t = attempt.template operator()<binning>("binning")) return *t;
-  if (auto t = attempt.template operator()<fourier_flow>("fourier-flow")) return *t;
-  if (auto t = attempt.template operator()<bspline_tokenizer>("bspline")) return *t;
-  if (auto t = attempt.template operator()<fast_hf>("fast-hf")) return *t;
+  for (const auto& e : all)
+    if (e.matches(content)) return e.from_file(j, path);
   detail::raise<format_error>("any_tokenizer::load: '", path.string(),
                               "' is not an acttok tokenizer of a known paradigm (its policy kinds match none)");
 }

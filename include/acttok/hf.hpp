@@ -7,10 +7,12 @@
 #include "acttok/codec/hf_bpe.hpp"
 #include "acttok/normalize/identity.hpp"
 #include "acttok/quantize/scale_round.hpp"
+#include "acttok/registry/options.hpp"
 #include "acttok/tokenizer.hpp"
 #include "acttok/transform/dct.hpp"
 
 #include <filesystem>
+#include <string_view>
 
 namespace acttok {
 
@@ -63,5 +65,23 @@ inline void export_hf(const fast_hf& tok, const std::filesystem::path& dir) {
   if (tok.dims() > 0) config.action_dim = tok.dims();
   hf::write_directory(dir, tok.codec(), config);
 }
+
+/// The Hugging Face compatible FAST in the paradigm registry; it also loads Hugging Face FAST directories.
+struct fast_hf_paradigm {
+  static constexpr std::string_view name = "fast-hf";
+  static constexpr std::string_view summary = "FAST exactly as the Hugging Face processor (byte-level BPE, its files)";
+  using tokenizer_type = fast_hf;
+  using options_type = fast_hf_options;
+  [[nodiscard]] static fast_hf make(const fast_hf_options& o) { return make_fast_hf(o); }
+  template <class F>
+  static void fields(fast_hf_options& o, F&& f) {
+    f("horizon", o.horizon, "T of the training chunks (and the decode horizon of the exported files)");
+    f("stride", o.stride, "training chunks start every stride steps");
+    f("scale", o.scale, "γ");
+    f("vocab_size", o.vocab_size, "BPE vocabulary, alphabet included");
+  }
+  /// A directory holding tokenizer.json + processor_config.json.
+  [[nodiscard]] static fast_hf load_directory(const std::filesystem::path& dir) { return import_hf(dir); }
+};
 
 }  // namespace acttok

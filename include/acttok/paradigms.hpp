@@ -14,14 +14,28 @@
 #include "acttok/quantize/scale_round.hpp"
 #include "acttok/quantize/standardize.hpp"
 #include "acttok/quantize/uniform_bins.hpp"
+#include "acttok/registry/options.hpp"
 #include "acttok/tokenizer.hpp"
 #include "acttok/transform/bspline.hpp"
 #include "acttok/transform/dct.hpp"
 #include "acttok/transform/identity.hpp"
 
 #include <algorithm>
+#include <string_view>
 
 namespace acttok {
+
+template <>
+struct enum_names<out_of_range> {
+  static constexpr std::pair<std::string_view, out_of_range> values[] = {
+      {"error", out_of_range::error}, {"saturate", out_of_range::saturate}, {"unchecked", out_of_range::unchecked}};
+};
+
+template <>
+struct enum_names<chunk_starts> {
+  static constexpr std::pair<std::string_view, chunk_starts> values[] = {{"valid", chunk_starts::valid},
+                                                                         {"every_step", chunk_starts::every_step}};
+};
 
 // ---- FAST -----------------------------------------------------------------------------------------------------
 
@@ -44,6 +58,26 @@ struct fast_options {
               scale_round(o.scale, o.symbols), bpe(bpe::options{o.vocab_size, o.min_frequency}));
 }
 
+/// FAST in the paradigm registry (registry/paradigm_list.hpp): its name, alias, options and factory.
+struct fast_paradigm {
+  static constexpr std::string_view name = "fast";
+  static constexpr std::string_view summary = "DCT-II, scale and round, BPE over fixed chunks (Pertsch et al. 2025)";
+  using tokenizer_type = fast;
+  using options_type = fast_options;
+  [[nodiscard]] static fast make(const fast_options& o) { return make_fast(o); }
+  template <class F>
+  static void fields(fast_options& o, F&& f) {
+    f("horizon", o.horizon, "chunk length H");
+    f("stride", o.stride, "training chunks start every stride steps");
+    f("scale", o.scale, "γ, the DCT coefficients' scale before rounding");
+    f("vocab_size", o.vocab_size, "BPE vocabulary, alphabet included");
+    f("min_frequency", o.min_frequency, "BPE stops when the best pair is rarer");
+    f("lower_quantile", o.normalizer.lower, "the normalizer maps this quantile to -1");
+    f("upper_quantile", o.normalizer.upper, "the normalizer maps this quantile to +1");
+    f("symbols", o.symbols, "coefficients beyond the fitted alphabet at encode: error or saturate");
+  }
+};
+
 // ---- Stable-FAST ----------------------------------------------------------------------------------------------
 
 /// Stable-FAST: FAST's transform, quantizer and BPE with variable-length chunks of constant complexity (the count
@@ -64,6 +98,29 @@ struct stable_fast_options {
   return stable_fast(quantile_normalizer(o.normalizer), complexity_targeted_chunker(o.chunker), dct2{},
                      scale_round(o.scale, o.symbols), bpe(bpe::options{o.vocab_size, o.min_frequency}));
 }
+
+/// Stable-FAST in the paradigm registry.
+struct stable_fast_paradigm {
+  static constexpr std::string_view name = "stable-fast";
+  static constexpr std::string_view summary = "FAST over variable-length chunks of constant complexity (Algorithm 1)";
+  using tokenizer_type = stable_fast;
+  using options_type = stable_fast_options;
+  [[nodiscard]] static stable_fast make(const stable_fast_options& o) { return make_stable_fast(o); }
+  template <class F>
+  static void fields(stable_fast_options& o, F&& f) {
+    f("horizon", o.chunker.initial_length, "H_initial, the calibration's chunk length (the paper's level)");
+    f("stride", o.chunker.stride, "steps between window starts");
+    f("max_length", o.chunker.max_length, "longest chunk; 0: a multiple of the initial length");
+    f("target", o.chunker.target, "the complexity C; null: calibrated by fit");
+    f("starts", o.chunker.starts, "window starts: valid or every_step");
+    f("scale", o.scale, "γ");
+    f("vocab_size", o.vocab_size, "BPE vocabulary, alphabet included");
+    f("min_frequency", o.min_frequency, "BPE stops when the best pair is rarer");
+    f("lower_quantile", o.normalizer.lower, "the normalizer maps this quantile to -1");
+    f("upper_quantile", o.normalizer.upper, "the normalizer maps this quantile to +1");
+    f("symbols", o.symbols, "coefficients beyond the fitted alphabet at encode: error or saturate");
+  }
+};
 
 // ---- binning (OpenVLA / RT-2) ---------------------------------------------------------------------------------
 
@@ -87,6 +144,22 @@ struct binning_options {
   return binning(quantile_normalizer({.clip = true}), fixed_chunker(o.horizon, o.stride), identity_transform{},
                  uniform_bins(uniform_bins::options{.bins = o.bins}), direct(codec));
 }
+
+/// Binning in the paradigm registry.
+struct binning_paradigm {
+  static constexpr std::string_view name = "binning";
+  static constexpr std::string_view summary = "per-dimension uniform bins, one token per value (OpenVLA, RT-2)";
+  using tokenizer_type = binning;
+  using options_type = binning_options;
+  [[nodiscard]] static binning make(const binning_options& o) { return make_binning(o); }
+  template <class F>
+  static void fields(binning_options& o, F&& f) {
+    f("horizon", o.horizon, "chunk length H (OpenVLA: 1)");
+    f("stride", o.stride, "training chunks start every stride steps");
+    f("bins", o.bins, "bins per dimension (OpenVLA: 256)");
+    f("vocab_size", o.vocab_size, "0: ids 0..bins-1; else OpenVLA's ids from the end of this vocabulary");
+  }
+};
 
 // ---- residual VQ (VQ-BeT / MiniVLA / VQ-VLA style) ------------------------------------------------------------
 
@@ -112,6 +185,24 @@ struct vq_options {
             residual_vq(codec));
 }
 
+/// Residual VQ in the paradigm registry.
+struct vq_paradigm {
+  static constexpr std::string_view name = "vq";
+  static constexpr std::string_view summary = "residual vector quantization of the flattened chunk, one token per layer";
+  using tokenizer_type = vq;
+  using options_type = vq_options;
+  [[nodiscard]] static vq make(const vq_options& o) { return make_vq(o); }
+  template <class F>
+  static void fields(vq_options& o, F&& f) {
+    f("horizon", o.horizon, "chunk length H");
+    f("stride", o.stride, "training chunks start every stride steps");
+    f("layers", o.layers, "L residual layers (= tokens per chunk)");
+    f("codes", o.codes, "K codes per layer");
+    f("iterations", o.iterations, "Lloyd iterations per layer at most");
+    f("seed", o.seed, "k-means++ seed");
+  }
+};
+
 // ---- Fourier flow-matching coefficient space ------------------------------------------------------------------
 
 /// The first K DCT coefficients per dimension as a continuous D×K code, standardized per coefficient (the
@@ -130,6 +221,21 @@ struct fourier_flow_options {
                       passthrough{});
 }
 
+/// The Fourier flow-matching coefficient space in the paradigm registry.
+struct fourier_flow_paradigm {
+  static constexpr std::string_view name = "fourier-flow";
+  static constexpr std::string_view summary = "the first K DCT coefficients as a continuous, standardized code";
+  using tokenizer_type = fourier_flow;
+  using options_type = fourier_flow_options;
+  [[nodiscard]] static fourier_flow make(const fourier_flow_options& o) { return make_fourier_flow(o); }
+  template <class F>
+  static void fields(fourier_flow_options& o, F&& f) {
+    f("horizon", o.horizon, "reference length N of the coefficients");
+    f("stride", o.stride, "training chunks start every stride steps");
+    f("keep", o.keep, "K coefficients per dimension; 0: ceil(H/2)");
+  }
+};
+
 // ---- B-splines (BEAST) ----------------------------------------------------------------------------------------
 
 /// Clamped uniform B-spline control points per dimension, uniformly binned over their fitted range, one token
@@ -142,18 +248,43 @@ struct bspline_options {
   index degree = 4;          ///< BEAST's default
   index control_points = 0;  ///< 0 means max(degree + 1, ⌈H/2⌉)
   symbol bins = 256;
+  /// Control points beyond the range fitted on the training data at encode: error, or saturate (clip to the
+  /// outermost bins).
+  out_of_range symbols = out_of_range::error;
 };
 
+/// @throws invalid_input if `symbols` is out_of_range::unchecked (the bins have no codec to decide)
 [[nodiscard]] inline bspline_tokenizer make_bspline(const bspline_options& o = {}) {
+  if (o.symbols == out_of_range::unchecked)
+    detail::raise<invalid_input>("make_bspline: symbols is unchecked, expected error or saturate");
   const index degree = std::min(o.degree, std::max<index>(o.horizon - 1, 0));
   const index ctrl = o.control_points > 0 ? o.control_points : std::max(degree + 1, (o.horizon + 1) / 2);
   uniform_bins::options bins;
   bins.bins = o.bins;
   bins.conv = uniform_bins::convention::plain;
   bins.fit_range = true;
+  bins.clip_out_of_range = o.symbols == out_of_range::saturate;
   return bspline_tokenizer(quantile_normalizer{}, fixed_chunker(o.horizon, o.stride),
                            bspline(bspline::options{.degree = degree, .control_points = ctrl}), uniform_bins(bins),
                            direct{});
 }
+
+/// B-splines in the paradigm registry.
+struct bspline_paradigm {
+  static constexpr std::string_view name = "bspline";
+  static constexpr std::string_view summary = "clamped uniform B-spline control points, uniformly binned (BEAST)";
+  using tokenizer_type = bspline_tokenizer;
+  using options_type = bspline_options;
+  [[nodiscard]] static bspline_tokenizer make(const bspline_options& o) { return make_bspline(o); }
+  template <class F>
+  static void fields(bspline_options& o, F&& f) {
+    f("horizon", o.horizon, "chunk length H");
+    f("stride", o.stride, "training chunks start every stride steps");
+    f("degree", o.degree, "spline degree p (BEAST: 4)");
+    f("control_points", o.control_points, "control points per dimension; 0: max(p + 1, ceil(H/2))");
+    f("bins", o.bins, "bins per control point");
+    f("symbols", o.symbols, "control points beyond the fitted range at encode: error or saturate");
+  }
+};
 
 }  // namespace acttok

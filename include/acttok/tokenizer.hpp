@@ -57,6 +57,11 @@ template <class Q>
 concept counts_nonzero = requires(const Q q, const matrix_d& x) {
   { q.template count_nonzero<double>(x) } -> std::convertible_to<index>;
 };
+/// A quantizer that can say how many values fall outside the range it was fitted on.
+template <class Q>
+concept counts_out_of_range = requires(const Q q, const matrix_d& x) {
+  { q.template count_out_of_range<double>(x) } -> std::convertible_to<index>;
+};
 }  // namespace detail
 
 /// A tokenizer composed of five policies, all values (stateless ones cost nothing):
@@ -186,6 +191,19 @@ class tokenizer {
   [[nodiscard]] complexity_measure measure() const noexcept { return complexity_measure{this}; }
 
   // ---- encoding -----------------------------------------------------------------------------------------------
+
+  /// Symbols of a raw chunk outside the range the quantizer was fitted on (its alphabet or bin range): what the
+  /// quantizer's saturate option clamps and its error option refuses. 0 for quantizers without a fitted range.
+  /// @throws invalid_input if not fitted, on wrong D, no rows or non-finite values
+  [[nodiscard]] index out_of_range_symbols(const Eigen::Ref<const matrix_d>& chunk) const {
+    check_chunk(chunk, "tokenizer::out_of_range_symbols");
+    if constexpr (detail::counts_out_of_range<Q>) {
+      const matrix_d coeffs = transform_.forward(normalizer_.normalize(chunk));
+      return quantizer_.template count_out_of_range<double>(coeffs);
+    } else {
+      return 0;
+    }
+  }
 
   /// Encodes one raw H×D chunk (any H >= 1) in its own precision.
   /// @throws invalid_input if not fitted, on wrong D, no rows, non-finite values, or symbols the codec cannot take

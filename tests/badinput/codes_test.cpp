@@ -159,7 +159,7 @@ TEST_CASE("bad input: finite code values too large to render") {
 }
 
 TEST_CASE("bad input: a code of the wrong kind for the paradigm") {
-  auto tok = any_tokenizer::make("fast", {.horizon = 8, .stride = 2, .vocab_size = 200});
+  auto tok = any_tokenizer::make("fast", {{"horizon", 8}, {"stride", 2}, {"vocab_size", 200}});
   tok.fit(test::training());
   CHECK_THROWS_WITH_AS(
       (void)tok.decode(std::vector<double>{0.0, 1.0, 2.0}),

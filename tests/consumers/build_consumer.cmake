@@ -1,4 +1,6 @@
 # Configures, builds and runs one consumer project: -DSOURCE, -DBINARY, and -DACTTOK_DIR or -DPREFIX.
+# -DEXTERN_TEMPLATES=ON also checks that only instantiate.cpp compiled the paradigms (the explicit-instantiation
+# mode): the other objects must reference acttok::any_tokenizer::paradigms without defining it.
 file(REMOVE_RECURSE ${BINARY})
 set(args -S ${SOURCE} -B ${BINARY} -DCMAKE_BUILD_TYPE=Release)
 if(DEFINED ACTTOK_DIR)
@@ -19,3 +21,22 @@ foreach(step IN ITEMS configure build run)
     message(FATAL_ERROR "consumer ${SOURCE}: ${step} failed (${rc})")
   endif()
 endforeach()
+
+if(EXTERN_TEMPLATES)
+  find_program(NM nm REQUIRED)
+  set(objects ${BINARY}/CMakeFiles/consumer.dir)
+  foreach(object IN ITEMS main.cpp fit_by_name.cpp instantiate.cpp)
+    execute_process(COMMAND ${NM} -C ${objects}/${object}.o OUTPUT_VARIABLE symbols RESULT_VARIABLE rc)
+    if(NOT rc EQUAL 0)
+      message(FATAL_ERROR "consumer ${SOURCE}: nm ${object}.o failed (${rc})")
+    endif()
+    string(REGEX MATCH "[0-9a-f]+ [TW] [^\n]*acttok::any_tokenizer::paradigms<" defined "${symbols}")
+    if(object STREQUAL "instantiate.cpp" AND NOT defined)
+      message(FATAL_ERROR "consumer ${SOURCE}: instantiate.cpp.o does not define the paradigm registry")
+    elseif(NOT object STREQUAL "instantiate.cpp" AND defined)
+      message(FATAL_ERROR "consumer ${SOURCE}: ${object}.o compiled the paradigm registry despite "
+                          "ACTTOK_EXTERN_TEMPLATES: ${defined}")
+    endif()
+  endforeach()
+  message(STATUS "consumer ${SOURCE}: only instantiate.cpp compiled the paradigms")
+endif()

@@ -27,14 +27,13 @@ dataset<double> scaled(dataset<double> data, double factor) {
   return data;
 }
 
-/// The five paradigms at horizon h, configured small (vocabularies and codebooks sized for a few hundred chunks).
+/// Every registered paradigm at horizon h, configured small (vocabularies and codebooks sized for a few hundred
+/// chunks).
 std::vector<any_tokenizer> paradigms(acttok::index h, std::int64_t vocab = 512) {
   std::vector<any_tokenizer> out;
-  out.emplace_back("fast", make_fast({.horizon = h, .stride = 1, .vocab_size = vocab}));
-  out.emplace_back("binning", make_binning({.horizon = h}));
-  out.emplace_back("vq", make_vq({.horizon = h, .stride = 1, .layers = 2, .codes = 16, .iterations = 10}));
-  out.emplace_back("fourier-flow", make_fourier_flow({.horizon = h}));
-  out.emplace_back("bspline", make_bspline({.horizon = h, .bins = 256}));
+  const json small = {{"horizon", h}, {"stride", 1}, {"vocab_size", vocab}, {"layers", 2},
+                      {"codes", 16},  {"iterations", 10}, {"bins", 256}};
+  for (const auto& name : any_tokenizer::names()) out.push_back(any_tokenizer::make_with(name, small));
   return out;
 }
 

@@ -164,10 +164,11 @@ TEST_CASE("DCT bases first built by many threads at once are the single-threaded
 }
 
 TEST_CASE("fit on many threads gives the tokenizer fit on one") {
-  for (const char* name : {"fast", "stable-fast", "vq", "binning", "fourier-flow", "bspline"}) {
+  for (const auto& name : acttok::any_tokenizer::names()) {
     CAPTURE(name);
-    auto one = acttok::any_tokenizer::make(name, {.horizon = 8, .stride = 2, .vocab_size = 200});
-    auto many = acttok::any_tokenizer::make(name, {.horizon = 8, .stride = 2, .vocab_size = 200});
+    const acttok::json settings = {{"horizon", 8}, {"stride", 2}, {"vocab_size", 200}};
+    auto one = acttok::any_tokenizer::make_with(name, settings);
+    auto many = acttok::any_tokenizer::make_with(name, settings);
     one.fit(training(), {.threads = 1});
     many.fit(training(), {.threads = kThreads});
     CHECK(one.to_json().dump() == many.to_json().dump());
@@ -175,7 +176,7 @@ TEST_CASE("fit on many threads gives the tokenizer fit on one") {
 }
 
 TEST_CASE("one any_tokenizer shared by threads, each decoding and encoding") {
-  auto tok = acttok::any_tokenizer::make("fast", {.horizon = 10, .stride = 3, .vocab_size = 256});
+  auto tok = acttok::any_tokenizer::make("fast", {{"horizon", 10}, {"stride", 3}, {"vocab_size", 256}});
   tok.fit(training());
   const acttok::any_tokenizer& shared = tok;
   const auto chunks = shared.chunk(training()[5]);

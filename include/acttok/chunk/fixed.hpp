@@ -9,9 +9,11 @@
 
 namespace acttok {
 
+namespace policy {
 /// Windows of `horizon` rows starting every `stride` rows. Every row of an episode is covered and at most one
 /// window is padded: windows start at 0, s, 2s, … and stop after the first one that reaches the episode's end;
 /// its rows past the end repeat the last action. An episode shorter than H gives one padded window.
+template <class = void>
 class fixed_chunker {
  public:
   static constexpr std::string_view kind = "fixed";
@@ -55,6 +57,8 @@ class fixed_chunker {
   index horizon_ = 10;
   index stride_ = 1;
 };
+}  // namespace policy
+using fixed_chunker = policy::fixed_chunker<>;
 
 static_assert(Chunker<fixed_chunker>);
 

@@ -21,6 +21,7 @@
 
 namespace acttok {
 
+namespace policy {
 /// BPE over integer symbols: FAST's codec without the string detour. A chunk's flattened symbols (row-major over
 /// [R, D]) become base ids `symbol − lo` over the quantizer's fitted range [lo, hi], and each chunk is one word, so
 /// merges may span the whole chunk (FAST's strings contain no spaces, so its pre-tokenizer does not split them
@@ -31,6 +32,7 @@ namespace acttok {
 /// vocab_size, or when the best count is below min_frequency. The same data gives the same merges and a
 /// byte-identical to_json().dump(). Encoding applies merges lowest rank first, leftmost first (HF merge_all).
 /// @see Pertsch et al. 2025 (FAST), BPE step; tokenizers/src/models/bpe/trainer.rs
+template <class = void>
 class bpe {
  public:
   using symbol_type = symbol;
@@ -216,6 +218,8 @@ class bpe {
   std::optional<symbol_range> alphabet_;
   detail::bpe_model model_;
 };
+}  // namespace policy
+using bpe = policy::bpe<>;
 
 static_assert(Codec<bpe>);
 static_assert(DiscreteCodec<bpe>);

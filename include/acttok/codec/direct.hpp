@@ -20,6 +20,7 @@
 
 namespace acttok {
 
+namespace policy {
 /// Maps each symbol of a fitted alphabet [lo, hi] to one token id, and back.
 ///
 /// - `mapping::offset`: id = s − lo + offset, so the action ids are [offset, offset + n); vocab_size() = offset + n.
@@ -34,6 +35,7 @@ namespace acttok {
 /// and 256 share the last center, so clamping to 256 equals the reference's clamp to center 254). Use it only to
 /// match the reference; it hides model errors.
 /// @see reference/fast-reference.md §3 (OpenVLA ActionTokenizer, MiniVLA id mapping)
+template <class = void>
 class direct {
  public:
   using symbol_type = symbol;
@@ -217,6 +219,8 @@ class direct {
 
   options opt_;
 };
+}  // namespace policy
+using direct = policy::direct<>;
 
 static_assert(DiscreteCodec<direct>);
 

@@ -41,6 +41,7 @@ struct hf_bpe_flags {
   bool clean_up_tokenization_spaces = false;  ///< transformers' decode clean-up (" ." → "." …); fit() sets false
 };
 
+namespace policy {
 /// Hugging Face compatible codec: reproduces FAST's `bpe_tokenizer(token_str)["input_ids"]` and `decode` exactly.
 ///
 /// Encode (flattened symbols, row-major over [T, D], as FAST's `elem.flatten()`):
@@ -59,6 +60,7 @@ struct hf_bpe_flags {
 ///
 /// Ids are the Hugging Face ids of the vocab, so a model trained on the reference emits the same ids.
 /// @see fast-reference.md §1 (Encode, Decode, fit(), HF tokenizers components) and its quirks list
+template <class = void>
 class hf_bpe {
  public:
   using symbol_type = symbol;
@@ -566,6 +568,8 @@ class hf_bpe {
   std::string decoded_;                                // ByteLevel-decoded bytes of every id, concatenated
   std::vector<std::size_t> decoded_offsets_;           // id → [offsets[id], offsets[id + 1]) in decoded_
 };
+}  // namespace policy
+using hf_bpe = policy::hf_bpe<>;
 
 static_assert(DiscreteCodec<hf_bpe>);
 

@@ -18,6 +18,7 @@ namespace acttok {
 /// The value each logit column stands for, in symbol order: column j is symbol alphabet().lo + j, valued
 /// `q.value_of(symbol)`. For OpenVLA's bins that is 256 columns (symbols 1..256), the last two sharing the last
 /// center, exactly like the reference's decode.
+template <class = void>
 [[nodiscard]] inline std::vector<double> bin_values(const uniform_bins& q) {
   const symbol_range a = *q.alphabet();
   std::vector<double> v;
@@ -30,6 +31,7 @@ namespace acttok {
 /// (a slice `logits[:, first_id:last_id+1]` of a language model's output): column j is token first_id() + j.
 /// With OpenVLA's from-the-end ids this is the reverse of the symbol order.
 /// @throws invalid_input  if the codec is unfitted or its alphabet differs from the quantizer's
+template <class = void>
 [[nodiscard]] inline std::vector<double> bin_values(const uniform_bins& q, const direct& codec) {
   constexpr std::string_view where = "bin_values";
   if (!codec.alphabet()) detail::raise<invalid_input>(where, ": the direct codec is not fitted (no alphabet)");
@@ -117,9 +119,11 @@ template <Real S>
 /// Argmax decoding: for each position (row of `logits`, P×B over B bins), the column with the largest logit
 /// (ties to the lowest column). Map columns back with the alphabet (symbol = lo + column) or the codec's ids.
 /// @throws invalid_input  if `logits` has no column or a non-finite logit
+template <class = void>
 [[nodiscard]] inline std::vector<index> logit_argmax(const Eigen::Ref<const matrix_f>& logits) {
   return detail::logit_argmax_impl<float>(logits);
 }
+template <class = void>
 [[nodiscard]] inline std::vector<index> logit_argmax(const Eigen::Ref<const matrix_d>& logits) {
   return detail::logit_argmax_impl<double>(logits);
 }
@@ -131,10 +135,12 @@ template <Real S>
 /// @throws invalid_input  if the column count differs from `values.size()`, a logit or value is not finite, or
 ///                        the temperature is not a finite positive number
 /// @see papers/continuous-action-heads.txt §3.2.3 (Logit-Weighted Expectation head)
+template <class = void>
 [[nodiscard]] inline std::vector<double> logit_expectation(const Eigen::Ref<const matrix_f>& logits,
                                                            std::span<const double> values, double temperature = 1.0) {
   return detail::logit_expectation_impl<float>(logits, values, temperature);
 }
+template <class = void>
 [[nodiscard]] inline std::vector<double> logit_expectation(const Eigen::Ref<const matrix_d>& logits,
                                                            std::span<const double> values, double temperature = 1.0) {
   return detail::logit_expectation_impl<double>(logits, values, temperature);

@@ -16,9 +16,11 @@
 
 namespace acttok {
 
+namespace policy {
 /// Continuous codec: code = symbols (reals, row-major over [R, D]). What a flow-matching or regression head
 /// predicts directly, e.g. the first K DCT coefficients per dimension (Fourier flow matching).
 /// @see DESIGN.md, paradigm fourier_flow
+template <class = void>
 class passthrough {
  public:
   using symbol_type = double;
@@ -58,6 +60,8 @@ class passthrough {
     return {};
   }
 };
+}  // namespace policy
+using passthrough = policy::passthrough<>;
 
 static_assert(Codec<passthrough>);
 

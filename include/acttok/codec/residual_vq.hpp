@@ -61,6 +61,7 @@ class vq_rng {
 /// For each row of `x` (N×dim), the index of the nearest row of `codebook` (K×dim) in Euclidean distance, ties to
 /// the lowest index. Computes ‖c‖² − 2x·c (‖x‖² is the same for every code) as one matrix product per block of rows.
 /// `norms` holds ‖c_k‖². If `dist` is given it receives the squared distance ‖x − c‖² (clamped at 0).
+template <class = void>
 inline void nearest_codes(const Eigen::Ref<const matrix_d>& x, const matrix_d& codebook, const Eigen::VectorXd& norms,
                           std::vector<index>& out, std::vector<double>* dist = nullptr) {
   constexpr index block = 2048;  // bounds the N×K score matrix (2048·K doubles) for large fits
@@ -90,6 +91,7 @@ inline void nearest_codes(const Eigen::Ref<const matrix_d>& x, const matrix_d& c
 
 }  // namespace detail
 
+namespace policy {
 /// Residual vector quantization over a chunk's flattened symbols (R·D reals, row-major over [R, D]).
 ///
 /// Layer l holds K codes; encoding picks, layer by layer, the code nearest to what the previous layers left
@@ -109,6 +111,7 @@ inline void nearest_codes(const Eigen::Ref<const matrix_d>& x, const matrix_d& c
 /// then mapped with `mapping::offset` (offset + r) or `mapping::from_end` (V − 1 − r: MiniVLA's
 /// `tokenizer_len − 1 − code`, VQ-VLA's `vocab − 1 − (code + 256·q)`).
 /// @see reference/fast-reference.md §3 (MiniVLA VQ, VQ-VLA); DESIGN.md (VQ search as one matrix product)
+template <class = void>
 class residual_vq {
  public:
   using symbol_type = double;
@@ -378,7 +381,7 @@ class residual_vq {
     constexpr std::int64_t max_id = std::numeric_limits<token_id>::max();
     if (opt_.layers < 1 || opt_.layers > 4096)
       detail::raise<E>(where, ": layers ", opt_.layers, " is outside [1, 4096]");
-    if (opt_.codes < 1 || opt_.codes > (index{1} << 24))
+    if (1 > opt_.codes || opt_.codes > (index{1} << 24))
       detail::raise<E>(where, ": codes ", opt_.codes, " is outside [1, ", index{1} << 24, "]");
     if (opt_.iterations < 0) detail::raise<E>(where, ": iterations ", opt_.iterations, " is negative");
     if (opt_.map == mapping::offset && (opt_.offset < 0 || opt_.offset + raw_ids() - 1 > max_id))
@@ -485,6 +488,8 @@ class residual_vq {
   std::vector<Eigen::VectorXd> norms_;  // ‖c‖² per layer, for the nearest-code search
   std::vector<double> layer_mse_;
 };
+}  // namespace policy
+using residual_vq = policy::residual_vq<>;
 
 static_assert(DiscreteCodec<residual_vq>);
 

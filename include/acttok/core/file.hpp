@@ -23,6 +23,7 @@
 namespace acttok::detail {
 
 /// Reads a whole file. @throws format_error naming the file if it cannot be opened or read
+template <class = void>
 [[nodiscard]] inline std::string read_file(const std::filesystem::path& path, std::string_view where) {
   std::ifstream in(path, std::ios::binary);
   if (!in) raise<format_error>(where, ": cannot open '", path.string(), "': ", std::strerror(errno));
@@ -36,6 +37,7 @@ namespace acttok::detail {
 /// bytes go to a sibling temporary file, which is flushed to the disk (fsync) and only then renamed over `path`;
 /// the directory is synced too so the rename itself is durable.
 /// @throws error naming the file if any step fails (the original file, if any, is untouched; no temporary is left)
+template <class = void>
 inline void write_file_atomically(const std::filesystem::path& path, std::string_view bytes, std::string_view where) {
   auto tmp = path;
   tmp += ".partial";

@@ -58,6 +58,7 @@ template <class T>
 
 /// Reads and parses a whole JSON file. @throws format_error naming `where` and the file if it cannot be read or is
 /// not valid JSON (including numbers beyond double's range, which nlohmann reports as out_of_range)
+template <class = void>
 [[nodiscard]] inline json read_json_file(const std::filesystem::path& path, std::string_view where) {
   const std::string text = read_file(path, where);
   try {
@@ -81,6 +82,7 @@ template <class F>
 }
 
 /// Reads a policy section `object[field]` and checks that its "kind" is `expected`.
+template <class = void>
 [[nodiscard]] inline const json& get_section(const json& object, std::string_view where, std::string_view field,
                                              std::string_view expected_kind) {
   if (!object.is_object()) raise<format_error>(where, ": expected a JSON object, found ", object.type_name());

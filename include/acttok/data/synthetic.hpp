@@ -119,6 +119,7 @@ struct synthetic_phase {
 inline constexpr std::array<std::string_view, 4> synthetic_task_names{"pick_place", "push", "pick_rotate", "wipe"};
 
 /// Builds the phases of `task` for one arm whose workspace is centred at lateral offset `y_center`.
+template <class = void>
 inline std::vector<synthetic_phase> plan_synthetic_task(index task, double y_center, const synthetic_pose& home,
                                                         xoshiro256ss& rng) {
   using kind = synthetic_phase::kind;
@@ -224,6 +225,7 @@ inline std::vector<synthetic_phase> plan_synthetic_task(index task, double y_cen
 /// they fill the episode exactly. Gripper ramps keep their physical duration (`ramp_steps`); moves and holds share
 /// the remaining steps in proportion to their nominal durations (largest-remainder rounding, at least one step
 /// each).
+template <class = void>
 inline void render_synthetic_arm(std::vector<synthetic_phase> phases, const synthetic_pose& start, index ramp_steps,
                                  matrix_d& out, index col) {
   const index length = out.rows();
@@ -296,6 +298,7 @@ inline void render_synthetic_arm(std::vector<synthetic_phase> phases, const synt
 
 /// The name of task program `task` (0 pick_place, 1 push, 2 pick_rotate, 3 wipe).
 /// @throws invalid_input  if task is outside [0, 4)
+template <class = void>
 [[nodiscard]] inline std::string synthetic_task_name(index task) {
   if (task < 0 || task >= static_cast<index>(detail::synthetic_task_names.size()))
     detail::raise<invalid_input>("acttok::synthetic_task_name: task ", task, " is outside [0, 4)");
@@ -303,6 +306,7 @@ inline void render_synthetic_arm(std::vector<synthetic_phase> phases, const synt
 }
 
 /// The task of episode `episode` under `options`: tasks are assigned round-robin, episode e does task e % tasks.
+template <class = void>
 [[nodiscard]] inline index synthetic_task_of(const synthetic_options& options, index episode) noexcept {
   return options.tasks > 0 ? episode % options.tasks : 0;
 }
@@ -313,6 +317,7 @@ inline void render_synthetic_arm(std::vector<synthetic_phase> phases, const synt
 /// @returns  name "synthetic-7d" or "synthetic-14d"; columns x, y, z, roll, pitch, yaw, gripper (prefixed left_ /
 ///           right_ for two arms); episodes of lengths uniform in [min_length, max_length]
 /// @throws invalid_input  naming the option and its value when an option is outside its documented range
+template <class = void>
 [[nodiscard]] inline labeled_dataset generate_synthetic(const synthetic_options& options = {}) {
   constexpr std::string_view where = "acttok::generate_synthetic";
   const auto& o = options;

@@ -26,12 +26,14 @@ namespace detail {
 
 /// At most `limit` characters of `s` for a message, with "..." when cut (a binary file read as CSV has no line
 /// breaks; its "header" must not become a megabyte-long message).
+template <class = void>
 [[nodiscard]] inline std::string excerpt(std::string_view s, std::size_t limit = 80) {
   if (s.size() <= limit) return std::string(s);
   return std::string(s.substr(0, limit)) + "...";
 }
 
 /// Strips spaces and tabs around a field (hand-edited files sometimes have them; the format itself has none).
+template <class = void>
 [[nodiscard]] inline std::string_view trim_field(std::string_view s) noexcept {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
   while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
@@ -42,6 +44,7 @@ namespace detail {
 /// exponent is in [-4, 16), else `d.ddde±XX`; integral values keep a trailing ".0"). The shared CSV files are written
 /// this way, so reading and re-writing one reproduces it byte for byte. Returns the end of the written text; `out`
 /// needs 32 chars.
+template <class = void>
 inline char* format_python_repr(double v, char* out) noexcept {
   // Shortest round-trip digits in scientific form, e.g. "-1.2345e-07"; the rest is only re-layout of those digits.
   std::array<char, 40> sci{};
@@ -97,6 +100,7 @@ inline char* format_python_repr(double v, char* out) noexcept {
 }
 
 /// Parses a whole field as a non-negative integer (the `episode` and `t` columns).
+template <class = void>
 [[nodiscard]] inline bool parse_index_field(std::string_view s, std::int64_t& value) noexcept {
   if (s.empty()) return false;
   const auto r = std::from_chars(s.data(), s.data() + s.size(), value);
@@ -189,6 +193,7 @@ class csv_line_reader {
 ///                       episode index that is not contiguous and increasing from 0, `t` not restarting at 0 or not
 ///                       consecutive, a header without rows
 /// @see /work/shared/data/PROVENANCE.md (the format)
+template <class = void>
 [[nodiscard]] inline labeled_dataset read_csv(const std::filesystem::path& file) {
   constexpr std::string_view where = "acttok::read_csv";
   detail::csv_line_reader lines(file, where);
@@ -340,6 +345,7 @@ class csv_line_reader {
 ///                        name is empty or contains ',', '"', CR or LF, or a value is NaN/Inf (the format forbids
 ///                        them)
 /// @throws format_error   if the stream fails
+template <class = void>
 inline void write_csv(std::ostream& out, const labeled_dataset& data) {
   constexpr std::string_view where = "acttok::write_csv";
   if (data.columns.empty()) detail::raise<invalid_input>(where, ": dataset '", data.name, "' has no columns");
@@ -394,6 +400,7 @@ inline void write_csv(std::ostream& out, const labeled_dataset& data) {
 
 /// Writes `data` to `file` (created or truncated); see the stream overload.
 /// @throws format_error  if the file cannot be opened or written
+template <class = void>
 inline void write_csv(const std::filesystem::path& file, const labeled_dataset& data) {
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
   if (!out) detail::raise<format_error>("acttok::write_csv: ", file.string(), ": cannot be opened for writing");

@@ -40,6 +40,7 @@ namespace detail {
 
 /// The name a reader gives a dataset file: the parent folder for `.../<set>/actions.<ext>` (the layout of the shared
 /// data), else the file's stem.
+template <class = void>
 [[nodiscard]] inline std::string dataset_name_for(const std::filesystem::path& file) {
   if (file.stem() == "actions") {
     const auto parent = file.parent_path().filename();
@@ -50,6 +51,7 @@ namespace detail {
 
 /// Reads a whole file into memory. Missing files, directories and unreadable files are format_errors naming the
 /// file, prefixed with `where` (the public function's name).
+template <class = void>
 [[nodiscard]] inline std::string read_file_bytes(const std::filesystem::path& file, std::string_view where) {
   std::error_code ec;
   const auto status = std::filesystem::status(file, ec);
@@ -69,6 +71,7 @@ namespace detail {
 }
 
 /// Labels "a0".."a{dims-1}" for formats that store no column names.
+template <class = void>
 [[nodiscard]] inline std::vector<std::string> default_columns(index dims) {
   std::vector<std::string> columns;
   columns.reserve(static_cast<std::size_t>(dims));

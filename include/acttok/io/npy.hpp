@@ -30,6 +30,7 @@ struct npy_array {
 };
 
 /// Formats a shape like NumPy does: (3,), (2, 5).
+template <class = void>
 [[nodiscard]] inline std::string shape_text(const std::vector<std::int64_t>& shape) {
   std::string s = "(";
   for (std::size_t i = 0; i < shape.size(); ++i) {
@@ -41,6 +42,7 @@ struct npy_array {
 }
 
 /// Little-endian unsigned read of `n` bytes at `p` (zip and .npy header fields are little-endian).
+template <class = void>
 [[nodiscard]] inline std::uint64_t read_le(const char* p, int n) noexcept {
   std::uint64_t v = 0;
   for (int i = n - 1; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(p[i]);
@@ -178,6 +180,7 @@ template <class T>
 /// Supports format versions 1.0, 2.0 and 3.0, dtypes <f8 <f4 and integer <i1..<i8 <u1..<u8 (and their big-endian
 /// '>' forms), C or Fortran order. Integers beyond ±2^53 are refused (double cannot hold them exactly) and float
 /// NaN/Inf are refused.
+template <class = void>
 [[nodiscard]] inline npy_array parse_npy(std::string_view bytes, std::string_view where, const std::string& what) {
   constexpr std::string_view magic = "\x93NUMPY";
   if (bytes.size() < 10 || bytes.substr(0, 6) != magic)
@@ -311,6 +314,7 @@ template <class T>
 
 /// Appends the episodes of `a` ([N, D] is one episode, [E, N, D] is E episodes) to `out`, checking D against
 /// `dims` (0 = not fixed yet).
+template <class = void>
 inline void append_npy_episodes(const npy_array& a, std::string_view where, const std::string& what,
                                 dataset<double>& out, index& dims) {
   const auto& s = a.shape;
@@ -331,6 +335,7 @@ inline void append_npy_episodes(const npy_array& a, std::string_view where, cons
 }
 
 /// CRC-32 (IEEE 802.3, the zip checksum), to detect damaged archive members.
+template <class = void>
 [[nodiscard]] inline std::uint32_t crc32(std::string_view data) noexcept {
   static const auto table = [] {
     std::array<std::uint32_t, 256> t{};
@@ -355,6 +360,7 @@ struct zip_member {
 /// Lists the members of a zip archive held in `bytes` through its central directory (zip64 aware, as np.savez
 /// writes zip64 local headers). Only STORED members are accepted; DEFLATE members get a format_error telling how to
 /// save the file instead. CRCs are verified.
+template <class = void>
 [[nodiscard]] inline std::vector<zip_member> read_zip_stored(std::string_view bytes, std::string_view where,
                                                              const std::string& file) {
   const auto need = [&](std::uint64_t offset, std::uint64_t size, const char* what) {
@@ -456,6 +462,7 @@ struct zip_member {
 
 /// Decodes a whole .npz archive held in `bytes` (see read_npz); `fname` names it in messages. The name is left
 /// empty for the caller.
+template <class = void>
 [[nodiscard]] inline labeled_dataset parse_npz(std::string_view bytes, std::string_view where,
                                                const std::string& fname) {
   const auto members = read_zip_stored(bytes, where, fname);
@@ -493,6 +500,7 @@ struct zip_member {
 ///                       2.0, 3.0) or dtype (only <f8, <f4, integers; big-endian forms too), rank other than 2 or 3,
 ///                       a zero-sized dimension, truncated data or trailing bytes, NaN/Inf, integers beyond 2^53
 /// @see NumPy's "NEP 1 — A simple file format for NumPy arrays" (numpy.lib.format)
+template <class = void>
 [[nodiscard]] inline labeled_dataset read_npy(const std::filesystem::path& file) {
   constexpr std::string_view where = "acttok::read_npy";
   const std::string bytes = detail::read_file_bytes(file, where);
@@ -513,6 +521,7 @@ struct zip_member {
 /// @throws format_error  naming the file and the array: not a zip archive, DEFLATE members (save with np.savez, not
 ///                       np.savez_compressed), damaged members (CRC), non-.npy members, an empty archive, any .npy
 ///                       error of read_npy, D differing between arrays
+template <class = void>
 [[nodiscard]] inline labeled_dataset read_npz(const std::filesystem::path& file) {
   constexpr std::string_view where = "acttok::read_npz";
   const std::string bytes = detail::read_file_bytes(file, where);

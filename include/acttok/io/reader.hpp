@@ -29,6 +29,7 @@ inline constexpr bool reader_has_hdf5 = false;
 /// links the HDF5 C library; see acttok/io/hdf5.hpp).
 /// @throws format_error  for an unknown extension (listing the known ones), for HDF5 files in a build without
 ///                       ACTTOK_WITH_HDF5 (saying how to enable it), and whatever the chosen reader throws
+template <class = void>
 [[nodiscard]] inline labeled_dataset read_dataset(const std::filesystem::path& file) {
   std::string ext = file.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),

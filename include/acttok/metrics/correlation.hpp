@@ -19,6 +19,7 @@ struct centered_sums {
   double n = 0.0, mean_x = 0.0, mean_y = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
 };
 
+template <class = void>
 [[nodiscard]] inline centered_sums center(std::span<const double> x, std::span<const double> y,
                                           std::string_view where) {
   if (x.size() != y.size())
@@ -50,6 +51,7 @@ struct centered_sums {
 /// @param x, y  equal-length series of n ≥ 2 finite values
 /// @throws invalid_input  on a length mismatch (naming both lengths), n < 2, NaN/Inf, or a series with zero
 ///                        variance (r is undefined; naming which)
+template <class = void>
 [[nodiscard]] inline double pearson_correlation(std::span<const double> x, std::span<const double> y) {
   constexpr std::string_view where = "acttok::pearson_correlation";
   const auto s = detail::center(x, y, where);
@@ -72,6 +74,7 @@ struct line_fit {
 
 /// Ordinary least-squares line through (x_i, y_i): slope = Σ(x−x̄)(y−ȳ) / Σ(x−x̄)², intercept = ȳ − slope·x̄.
 /// @throws invalid_input  on a length mismatch, n < 2, NaN/Inf, or x with zero variance (the slope is undefined)
+template <class = void>
 [[nodiscard]] inline line_fit least_squares_line(std::span<const double> x, std::span<const double> y) {
   constexpr std::string_view where = "acttok::least_squares_line";
   const auto s = detail::center(x, y, where);

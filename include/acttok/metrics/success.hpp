@@ -31,6 +31,7 @@ struct proportion_interval {
 /// @param z  standard-normal quantile; the default 1.959963984540054 gives a 95% interval
 /// @throws invalid_input  if trials is 0, successes > trials, or z is not finite and > 0
 /// @see Wilson, E. B. (1927), "Probable inference, the law of succession, and statistical inference"
+template <class = void>
 [[nodiscard]] inline proportion_interval wilson_interval(std::size_t successes, std::size_t trials,
                                                          double z = 1.959963984540054) {
   if (trials == 0) detail::raise<invalid_input>("acttok::wilson_interval: trials is 0; a proportion needs trials >= 1");
@@ -143,6 +144,7 @@ class success_accumulator {
 /// @param truth       T×D ground-truth actions
 /// @param thresholds  τ values (default 0.1 ... 0.6)
 /// @throws invalid_input  as success_accumulator (shapes, D, non-finite values, thresholds), or if T = 0
+template <class = void>
 [[nodiscard]] inline std::vector<threshold_success> success_under_l1(
     const Eigen::Ref<const matrix_d>& predicted, const Eigen::Ref<const matrix_d>& truth,
     std::span<const double> thresholds = default_l1_thresholds, l1_reduction reduction = l1_reduction::sum) {

@@ -20,6 +20,7 @@ namespace acttok {
 /// @param q       percentile in [0, 100]
 /// @throws invalid_input  if `values` is empty or has NaN/Inf (naming the index), or q is outside [0, 100]
 /// @see numpy.percentile, method='linear' (Hyndman & Fan 1996, definition 7)
+template <class = void>
 [[nodiscard]] inline double percentile(std::span<const double> values, double q) {
   if (values.empty()) detail::raise<invalid_input>("acttok::percentile: no values given");
   if (!(q >= 0.0 && q <= 100.0)) detail::raise<invalid_input>("acttok::percentile: q = ", q, " is outside [0, 100]");
@@ -60,6 +61,7 @@ inline constexpr std::int64_t max_histogram_bins = std::int64_t{1} << 24;
 /// @param lengths  n ≥ 1 non-negative counts
 /// @throws invalid_input  if `lengths` is empty, has a negative entry (naming its index), or spans more than
 ///                        max_histogram_bins distinct values
+template <class = void>
 [[nodiscard]] inline length_stats token_length_stats(std::span<const std::int64_t> lengths) {
   constexpr const char* where = "acttok::token_length_stats";
   if (lengths.empty()) detail::raise<invalid_input>(where, ": no lengths given");
@@ -106,6 +108,7 @@ template <class T>
 /// @param values_in   count of input values (e.g. H·D per chunk, summed)
 /// @param tokens_out  count of tokens produced
 /// @throws invalid_input  if tokens_out is 0 (the ratio is undefined)
+template <class = void>
 [[nodiscard]] inline double compression_ratio(std::size_t values_in, std::size_t tokens_out) {
   if (tokens_out == 0)
     detail::raise<invalid_input>("acttok::compression_ratio: tokens_out is 0 (values_in = ", values_in,

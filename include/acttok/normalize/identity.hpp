@@ -7,7 +7,9 @@
 
 namespace acttok {
 
+namespace policy {
 /// Leaves actions as they are. Fitting only records D (0 accepts any D until fitted).
+template <class = void>
 class identity_normalizer {
  public:
   static constexpr std::string_view kind = "identity";
@@ -29,6 +31,8 @@ class identity_normalizer {
  private:
   index dims_ = 0;
 };
+}  // namespace policy
+using identity_normalizer = policy::identity_normalizer<>;
 
 static_assert(Normalizer<identity_normalizer>);
 

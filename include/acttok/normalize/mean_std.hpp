@@ -10,8 +10,10 @@
 
 namespace acttok {
 
+namespace policy {
 /// x' = (x − μ) / σ per dimension, μ and σ (population) over every step of the dataset. A constant dimension
 /// (σ == 0) uses σ = 1, so it maps to 0 and stays invertible.
+template <class = void>
 class mean_std_normalizer {
  public:
   static constexpr std::string_view kind = "mean_std";
@@ -77,6 +79,8 @@ class mean_std_normalizer {
   std::vector<double> mean_, std_;     // fitted
   std::vector<double> scale_, inv_scale_;  // derived: σ, or 1 for constant dimensions
 };
+}  // namespace policy
+using mean_std_normalizer = policy::mean_std_normalizer<>;
 
 static_assert(Normalizer<mean_std_normalizer>);
 

@@ -11,11 +11,13 @@
 
 namespace acttok {
 
+namespace policy {
 /// Maps each dimension's [q_lo, q_hi] quantiles (default 1% and 99%, numpy's linear interpolation over all steps
 /// of the dataset) to [-1, 1]: x' = 2 (x − q_lo) / (q_hi − q_lo) − 1. Values beyond the quantiles go beyond ±1
 /// unless `clip` is set (openpi does not clip; lerobot's QUANTILES mode and OpenVLA do; clipping is not invertible).
 /// A constant dimension (q_hi == q_lo) is shifted only: x' = x − q_lo, so it maps to 0 and stays invertible.
 /// @see openpi transforms.py (Normalize with quantiles); fast-reference.md §1 "openpi wrapper"
+template <class = void>
 class quantile_normalizer {
  public:
   static constexpr std::string_view kind = "quantile";
@@ -126,6 +128,8 @@ class quantile_normalizer {
   std::vector<double> lo_, hi_;                  // fitted quantiles per dimension
   std::vector<double> shift_, scale_, inv_scale_;  // derived affine map
 };
+}  // namespace policy
+using quantile_normalizer = policy::quantile_normalizer<>;
 
 static_assert(Normalizer<quantile_normalizer>);
 

@@ -14,9 +14,11 @@
 
 namespace acttok {
 
+namespace policy {
 /// Continuous "quantizer": symbols are the coefficients widened to double. Used by paradigms whose code is real
 /// (residual VQ over raw chunks, Fourier flow-matching coefficients).
 /// @see DESIGN.md, paradigms vq and fourier_flow
+template <class = void>
 class identity_quantizer {
  public:
   using symbol_type = double;
@@ -59,6 +61,8 @@ class identity_quantizer {
     return out;
   }
 };
+}  // namespace policy
+using identity_quantizer = policy::identity_quantizer<>;
 
 static_assert(Quantizer<identity_quantizer>);
 

@@ -24,10 +24,12 @@ enum class out_of_range {
   unchecked,  ///< no alphabet check; the codec decides (Hugging Face mode clamps below min_token like the reference)
 };
 
+namespace policy {
 /// FAST's quantizer: symbol = round(γ·x), ties to even (`np.around`; here round_even, equal to `std::nearbyint` in
 /// the default rounding mode), computed in the input's precision (float32 stays float32, as scipy/numpy do). Fitting records the range of
 /// symbols seen, which becomes the BPE alphabet. Dequantize is s / γ in double (the reference's `coeff / scale`).
 /// @see Pertsch et al. 2025 (FAST); fast-reference.md quirk 1
+template <class = void>
 class scale_round {
  public:
   using symbol_type = symbol;
@@ -78,6 +80,21 @@ class scale_round {
       const S* row = x.data() + r * x.outerStride();
       for (index c = 0; c < x.cols(); ++c) n += round_even<S>(g * row[c]) != S(0) ? 1 : 0;
     }
+    return n;
+  }
+
+  /// Number of symbols of x outside the fitted alphabet (what `saturate` clamps and `error` refuses); 0 unfitted.
+  template <Real S>
+  [[nodiscard]] index count_out_of_range(const Eigen::Ref<const matrix<S>>& x) const {
+    if (!alphabet_) return 0;
+    const S g = static_cast<S>(scale_);
+    const S lo = static_cast<S>(alphabet_->lo), hi = static_cast<S>(alphabet_->hi);
+    index n = 0;
+    for (index r = 0; r < x.rows(); ++r)
+      for (index c = 0; c < x.cols(); ++c) {
+        const S v = round_even<S>(g * x(r, c));
+        n += v < lo || v > hi ? 1 : 0;
+      }
     return n;
   }
 
@@ -197,6 +214,8 @@ class scale_round {
   out_of_range mode_ = out_of_range::error;
   std::optional<symbol_range> alphabet_;
 };
+}  // namespace policy
+using scale_round = policy::scale_round<>;
 
 static_assert(Quantizer<scale_round>);
 

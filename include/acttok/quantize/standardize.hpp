@@ -17,6 +17,7 @@
 
 namespace acttok {
 
+namespace policy {
 /// Standardizes each coefficient separately: for row k (frequency or control point) and column d (dimension),
 /// x' = (x − μ[k,d]) / σ[k,d], with μ and σ the mean and population standard deviation (ddof = 0) over the fitted
 /// coefficient matrices. A coefficient with σ == 0 (constant in the data) gets σ = 1, so it is only centred — this
@@ -24,6 +25,7 @@ namespace acttok {
 /// (DCT coefficients of actions fall off with frequency by orders of magnitude).
 /// Symbols are doubles (continuous); the shape R×D is fixed by `fit`.
 /// @see papers/fourier-flow-matching.txt (targets in coefficient space)
+template <class = void>
 class standardize {
  public:
   using symbol_type = double;
@@ -163,6 +165,8 @@ class standardize {
   matrix_d mean_;
   matrix_d std_;
 };
+}  // namespace policy
+using standardize = policy::standardize<>;
 
 static_assert(Quantizer<standardize>);
 

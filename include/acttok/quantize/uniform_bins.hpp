@@ -18,6 +18,7 @@
 
 namespace acttok {
 
+namespace policy {
 /// Uniform bins over [lo, hi], in one of two conventions.
 ///
 /// - `convention::openvla` (the default) reproduces OpenVLA's `ActionTokenizer` (prismatic/vla/action_tokenizer.py):
@@ -39,6 +40,7 @@ namespace acttok {
 ///
 /// Fitting: with `options::fit_range = true`, `fit` sets [lo, hi] to the min and max of the coefficients it sees
 /// (BEAST's per-tokenizer [w_min, w_max] for control points); otherwise `fit` only checks its input.
+template <class = void>
 class uniform_bins {
  public:
   using symbol_type = symbol;
@@ -112,6 +114,18 @@ class uniform_bins {
     return out;
   }
 
+  /// Number of values of x outside [lo, hi] (what `clip_out_of_range` clips and otherwise quantize refuses).
+  template <Real S>
+  [[nodiscard]] index count_out_of_range(const Eigen::Ref<const matrix<S>>& x) const {
+    index n = 0;
+    for (index r = 0; r < x.rows(); ++r)
+      for (index c = 0; c < x.cols(); ++c) {
+        const double v = static_cast<double>(x(r, c));
+        n += v < opt_.lo || v > opt_.hi ? 1 : 0;
+      }
+    return n;
+  }
+
   /// Symbols emitted: [1, n] (openvla) or [0, n − 1] (plain).
   [[nodiscard]] std::optional<symbol_range> alphabet() const { return symbol_range{first_symbol(), last_symbol()}; }
 
@@ -177,7 +191,7 @@ class uniform_bins {
     if (!std::isfinite(opt_.lo) || !std::isfinite(opt_.hi) || !(opt_.lo < opt_.hi))
       detail::raise<invalid_input>(where, ": range [", opt_.lo, ", ", opt_.hi, "] must be finite with lo < hi");
     const symbol min_bins = opt_.conv == convention::openvla ? 2 : 1;
-    if (opt_.bins < min_bins || opt_.bins > (1 << 24))
+    if (min_bins > opt_.bins || opt_.bins > (1 << 24))
       detail::raise<invalid_input>(where, ": bins ", opt_.bins, " is outside [", min_bins, ", ", 1 << 24, "]");
     // np.linspace(lo, hi, num): step = (hi - lo) / (num - 1); y = arange(num) * step + lo; y[-1] = hi.
     const index num = opt_.conv == convention::openvla ? index{opt_.bins} : index{opt_.bins} + 1;
@@ -231,6 +245,8 @@ class uniform_bins {
   std::vector<double> centers_;
   double inv_step_ = 1.0;
 };
+}  // namespace policy
+using uniform_bins = policy::uniform_bins<>;
 
 static_assert(Quantizer<uniform_bins>);
 

@@ -32,6 +32,7 @@ struct bspline_cache {
 
 }  // namespace detail
 
+namespace policy {
 /// Clamped uniform B-spline of degree p with n control points, fitted per action dimension along time.
 ///
 /// Knots: p + 1 zeros, the n − p − 1 interior knots j/(n − p), p + 1 ones, so the curve starts at the first
@@ -51,6 +52,7 @@ struct bspline_cache {
 /// BEAST composes this with `uniform_bins` (plain convention, range fitted on the control points) and the
 /// `direct` codec, giving a fixed n·D tokens per chunk, ordered basis-major as in the paper.
 /// @see reference/fast-reference.md §4 (BEAST, OmniSAT)
+template <class = void>
 class bspline {
  public:
   static constexpr std::string_view kind = "bspline";
@@ -252,6 +254,8 @@ class bspline {
   std::vector<double> knots_;
   std::shared_ptr<detail::bspline_cache> cache_;
 };
+}  // namespace policy
+using bspline = policy::bspline<>;
 
 static_assert(Transform<bspline>);
 

@@ -16,6 +16,7 @@
 
 namespace acttok {
 
+namespace policy {
 /// Orthonormal DCT-II along the time axis of an action chunk (scipy.fft.dct(x, type=2, axis=0, norm="ortho")):
 ///   X_k = c_k Σ_n x_n cos(π k (2n+1) / 2N),  c_0 = √(1/N), c_k = √(2/N).
 /// Full mode (default): an H×D chunk gives H×D coefficients; row k is frequency k.
@@ -30,6 +31,7 @@ namespace acttok {
 /// batch forms run many chunks per call without allocating per chunk. Results agree with the plain product
 /// (`basis(H) * chunk`) to rounding (a few ulps), not bit for bit, and may differ in the last bits between CPUs.
 /// @see Pertsch et al. 2025 (FAST), DCT step; Fourier flow matching eqs. 1–2.
+template <class = void>
 class dct2 {
  public:
   static constexpr std::string_view kind = "dct2";
@@ -267,6 +269,8 @@ class dct2 {
   index keep_ = 0;              // 0: full transform
   index reference_length_ = 0;  // amplitude reference of a truncated transform
 };
+}  // namespace policy
+using dct2 = policy::dct2<>;
 
 static_assert(Transform<dct2>);
 

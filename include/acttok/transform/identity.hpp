@@ -9,8 +9,10 @@
 
 namespace acttok {
 
+namespace policy {
 /// Leaves a chunk in the time domain: coefficients are the actions themselves.
 /// `inverse(x, n)` requires n == rows (there is no continuous curve to resample).
+template <class = void>
 class identity_transform {
  public:
   static constexpr std::string_view kind = "identity";
@@ -35,6 +37,8 @@ class identity_transform {
     return x;
   }
 };
+}  // namespace policy
+using identity_transform = policy::identity_transform<>;
 
 static_assert(Transform<identity_transform>);
 

@@ -39,6 +39,7 @@ namespace detail {
 
 using ordered_json = nlohmann::ordered_json;
 
+template <class = void>
 [[nodiscard]] inline json parse(std::string_view text, std::string_view where) {
   try {
     return json::parse(text.begin(), text.end());
@@ -48,12 +49,14 @@ using ordered_json = nlohmann::ordered_json;
 }
 
 // `object[field]` if present and not null.
+template <class = void>
 [[nodiscard]] inline const json* field(const json& object, std::string_view name) {
   const auto it = object.find(name);
   return it == object.end() || it->is_null() ? nullptr : &*it;
 }
 
 // A field that must be absent, null, or equal to `expected` (a setting acttok does not emulate otherwise).
+template <class = void>
 inline void require_value(const json& object, std::string_view where, std::string_view name, const json& expected,
                           std::string_view why) {
   const json* f = field(object, name);
@@ -62,6 +65,7 @@ inline void require_value(const json& object, std::string_view where, std::strin
                                         " (or null) is supported: ", why);
 }
 
+template <class = void>
 inline void require_null(const json& object, std::string_view where, std::string_view name, std::string_view why) {
   const json* f = field(object, name);
   if (f != nullptr)
@@ -69,6 +73,7 @@ inline void require_null(const json& object, std::string_view where, std::string
 }
 
 // A ByteLevel component (pre_tokenizer, decoder, post_processor) with its type checked.
+template <class = void>
 inline const json& byte_level_section(const json& root, std::string_view where, std::string_view name) {
   const json* s = field(root, name);
   if (s == nullptr || !s->is_object())
@@ -81,6 +86,7 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
   return *s;
 }
 
+template <class = void>
 [[nodiscard]] inline std::optional<index> optional_dim(const json& j, std::string_view where, std::string_view name) {
   const json* f = field(j, name);
   if (f == nullptr) return std::nullopt;
@@ -101,6 +107,7 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
 /// @param min_token  the processor's min_token (tokenizer.json does not hold it)
 /// @param clean_up   transformers' clean_up_tokenization_spaces (from tokenizer_config.json)
 /// @throws format_error naming the field for anything malformed or unsupported
+template <class = void>
 [[nodiscard]] inline hf_bpe parse_tokenizer_json(std::string_view text, symbol min_token = 0, bool clean_up = false,
                                                  std::string_view where = "tokenizer.json") {
   const json root = detail::parse(text, where);
@@ -147,11 +154,11 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
   std::vector<std::pair<std::string, token_id>> vocab;
   vocab.reserve(vocab_j->size());
   for (const auto& [token, id] : vocab_j->items()) {
-    if (!id.is_number_integer() || id.get<std::int64_t>() < 0 ||
-        id.get<std::int64_t>() > std::numeric_limits<token_id>::max())
+    if (!id.is_number_integer() || id.template get<std::int64_t>() < 0 ||
+        id.template get<std::int64_t>() > std::numeric_limits<token_id>::max())
       acttok::detail::raise<format_error>(mw, ".vocab['", token, "'] is ", id.dump(),
                                           ", expected an id in [0, 2147483647]");
-    vocab.emplace_back(token, token_id(id.get<std::int64_t>()));
+    vocab.emplace_back(token, token_id(id.template get<std::int64_t>()));
   }
   const json* merges_j = detail::field(*model, "merges");
   std::vector<std::pair<std::string, std::string>> merges;
@@ -180,6 +187,7 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
 }
 
 /// Reads tokenizer.json. @throws format_error (see parse_tokenizer_json) or if the file cannot be read
+template <class = void>
 [[nodiscard]] inline hf_bpe read_tokenizer_json(const std::filesystem::path& path, symbol min_token = 0,
                                                 bool clean_up = false) {
   return parse_tokenizer_json(acttok::detail::read_file(path, "read_tokenizer_json"), min_token, clean_up,
@@ -188,6 +196,7 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
 
 /// tokenizer.json text as tokenizers 0.23 saves a ByteLevelBPETokenizer (fields in its order, merges as pairs,
 /// vocab in id order, pretty-printed), loadable by the engine and by transformers' PreTrainedTokenizerFast.
+template <class = void>
 [[nodiscard]] inline std::string tokenizer_json_text(const hf_bpe& codec) {
   using detail::ordered_json;
   ordered_json vocab = ordered_json::object();
@@ -224,6 +233,7 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
 }
 
 /// Writes tokenizer.json atomically (temporary file, fsync, rename). @throws error if the file cannot be written
+template <class = void>
 inline void write_tokenizer_json(const hf_bpe& codec, const std::filesystem::path& path) {
   acttok::detail::write_file_atomically(path, tokenizer_json_text(codec), "write_tokenizer_json");
 }
@@ -231,6 +241,7 @@ inline void write_tokenizer_json(const hf_bpe& codec, const std::filesystem::pat
 /// Parses processor_config.json: scale (number > 0), vocab_size (integer >= 1), min_token (int32), time_horizon and
 /// action_dim (null or integer >= 0; 0 means unset), processor_class "UniversalActionProcessor" when present.
 /// @throws format_error naming the field
+template <class = void>
 [[nodiscard]] inline hf_fast_config parse_processor_config(std::string_view text,
                                                            std::string_view where = "processor_config.json") {
   const json j = detail::parse(text, where);
@@ -263,12 +274,14 @@ inline void write_tokenizer_json(const hf_bpe& codec, const std::filesystem::pat
 }
 
 /// Reads processor_config.json. @throws format_error
+template <class = void>
 [[nodiscard]] inline hf_fast_config read_processor_config(const std::filesystem::path& path) {
   return parse_processor_config(acttok::detail::read_file(path, "read_processor_config"), path.filename().string());
 }
 
 /// processor_config.json text as the reference's save_pretrained writes it (auto_map names the reference's
 /// processing_action_tokenizer.py, which must sit beside it for `AutoProcessor.from_pretrained`).
+template <class = void>
 [[nodiscard]] inline std::string processor_config_text(const hf_fast_config& c) {
   detail::ordered_json j;
   j["action_dim"] = c.action_dim ? detail::ordered_json(*c.action_dim) : detail::ordered_json(nullptr);
@@ -282,6 +295,7 @@ inline void write_tokenizer_json(const hf_bpe& codec, const std::filesystem::pat
 }
 
 /// Writes processor_config.json atomically. @throws error if the file cannot be written
+template <class = void>
 inline void write_processor_config(const hf_fast_config& c, const std::filesystem::path& path) {
   acttok::detail::write_file_atomically(path, processor_config_text(c), "write_processor_config");
 }
@@ -289,6 +303,7 @@ inline void write_processor_config(const hf_fast_config& c, const std::filesyste
 /// Parses tokenizer_config.json and returns clean_up_tokenization_spaces (false when absent: fit() writes false and
 /// recent transformers default to false; a file from an older transformers that relied on its True default must
 /// say so explicitly). @throws format_error naming the field
+template <class = void>
 [[nodiscard]] inline bool parse_tokenizer_config(std::string_view text,
                                                  std::string_view where = "tokenizer_config.json") {
   const json j = detail::parse(text, where);
@@ -303,6 +318,7 @@ inline void write_processor_config(const hf_fast_config& c, const std::filesyste
 
 /// tokenizer_config.json as PreTrainedTokenizerFast.save_pretrained writes it for fit() (model_max_length left at
 /// its default).
+template <class = void>
 [[nodiscard]] inline std::string tokenizer_config_text(bool clean_up = false) {
   detail::ordered_json j;
   j["added_tokens_decoder"] = detail::ordered_json::object();
@@ -319,6 +335,7 @@ struct fast_directory {
 
 /// Reads `dir`/tokenizer.json, `dir`/processor_config.json and, if present, `dir`/tokenizer_config.json.
 /// @throws format_error naming the file and field
+template <class = void>
 [[nodiscard]] inline fast_directory read_directory(const std::filesystem::path& dir) {
   const auto config = read_processor_config(dir / "processor_config.json");
   bool clean_up = false;
@@ -330,6 +347,7 @@ struct fast_directory {
 /// Writes tokenizer.json, processor_config.json and tokenizer_config.json into `dir` (created if needed), each
 /// atomically: a failure never leaves a half-written file in place of a good one.
 /// @throws invalid_input if config.min_token differs from codec.min_token(); error if writing fails
+template <class = void>
 inline void write_directory(const std::filesystem::path& dir, const hf_bpe& codec, const hf_fast_config& config) {
   if (config.min_token != codec.min_token())
     acttok::detail::raise<invalid_input>("hf::write_directory: config.min_token is ", config.min_token,

@@ -61,6 +61,7 @@ void split_gpt2(std::span<const char32_t> text, F&& piece) {
 
 /// Pre-tokenizes `text` into byte-level piece strings (UTF-8 of the byte-level chars of each piece's UTF-8 bytes),
 /// what the engine's `preTokenizeString` returns. Precondition: every code point is a scalar value.
+template <class = void>
 [[nodiscard]] inline std::vector<std::string> pre_tokenize(std::span<const char32_t> text) {
   std::vector<std::string> out;
   split_gpt2(text, [&](std::size_t first, std::size_t last) {

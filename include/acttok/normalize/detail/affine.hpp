@@ -14,6 +14,7 @@ namespace acttok::detail {
 
 /// Checks a dataset before fitting: non-empty, every episode non-empty with the same D, all values finite.
 /// @returns D
+template <class = void>
 inline index check_dataset(const dataset<double>& data, std::string_view where) {
   if (data.empty()) raise<invalid_input>(where, ": the dataset has no episodes, expected at least 1");
   const index d = data.front().cols();
@@ -31,6 +32,7 @@ inline index check_dataset(const dataset<double>& data, std::string_view where) 
 }
 
 /// Reads a JSON array of doubles of length `n` (or any length when n < 0).
+template <class = void>
 inline std::vector<double> get_vector(const json& j, std::string_view where, std::string_view field, index n) {
   auto v = get_field<std::vector<double>>(j, where, field);
   if (n >= 0 && static_cast<index>(v.size()) != n)
@@ -66,6 +68,7 @@ matrix<S> affine_forward(const Eigen::Ref<const matrix<S>>& x, const std::vector
 }
 
 /// x = y * scale + shift per column (double).
+template <class = void>
 inline matrix_d affine_inverse(const Eigen::Ref<const matrix_d>& y, const std::vector<double>& shift,
                                const std::vector<double>& scale) {
   matrix_d x(y.rows(), y.cols());

@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Compile cost of acttok against its own dependencies, timed alternately in one run.
+
+Compiles each translation unit of this folder with the same compiler and flags, round after round in alternating
+order (so a change in the machine's load hits every file alike), and prints the median wall time and peak memory of
+each, and its ratio to baseline.cpp (Eigen/Dense + nlohmann/json, included and unused):
+
+  bench/compile_cost/measure.py [--rounds 5] [--cxx g++] [--flags "-O2"] [--json out.json]
+
+The targets the project holds itself to: umbrella.cpp <= 2x the baseline, fast_round_trip.cpp <= 5x.
+"""
+import argparse
+import json
+import os
+import platform
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+UNITS = ["baseline", "umbrella", "fast_round_trip", "any_tokenizer_by_name"]
+TARGETS = {"umbrella": 2.0, "fast_round_trip": 5.0}
+
+
+def eigen_include():
+    for d in ("/usr/include/eigen3", "/usr/local/include/eigen3"):
+        if os.path.isdir(d):
+            return d
+    sys.exit("measure.py: Eigen 3 headers not found (apt-get install libeigen3-dev)")
+
+
+def compile_once(cxx, flags, unit, out_dir):
+    source = os.path.join(HERE, unit + ".cpp")
+    cmd = [cxx, "-std=c++20", *flags, "-I", os.path.join(ROOT, "include"), "-I", eigen_include(), "-c", source,
+           "-o", os.path.join(out_dir, unit + ".o")]
+    start = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    seconds = time.perf_counter() - start
+    if proc.returncode != 0:
+        sys.exit(f"measure.py: {' '.join(cmd)} failed:\n{proc.stderr[-4000:]}")
+    return seconds
+
+
+def peak_memory_kb(cxx, flags, unit, out_dir):
+    source = os.path.join(HERE, unit + ".cpp")
+    cmd = ["/usr/bin/time", "-f", "%M", cxx, "-std=c++20", *flags, "-I", os.path.join(ROOT, "include"), "-I",
+           eigen_include(), "-c", source, "-o", os.path.join(out_dir, unit + ".o")]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    lines = [l for l in proc.stderr.strip().splitlines() if re.fullmatch(r"\d+", l.strip())]
+    return int(lines[-1]) if lines else None
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--cxx", default=os.environ.get("CXX", "g++"))
+    ap.add_argument("--flags", default="-O2")
+    ap.add_argument("--json", help="also write the figures to this file")
+    args = ap.parse_args()
+    flags = args.flags.split()
+    version = subprocess.run([args.cxx, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+    times = {u: [] for u in UNITS}
+    with tempfile.TemporaryDirectory() as out_dir:
+        for r in range(args.rounds):
+            order = UNITS if r % 2 == 0 else list(reversed(UNITS))
+            for u in order:
+                times[u].append(compile_once(args.cxx, flags, u, out_dir))
+        memory = {u: peak_memory_kb(args.cxx, flags, u, out_dir) for u in UNITS} if os.path.exists("/usr/bin/time") else {}
+    base = statistics.median(times["baseline"])
+    print(f"compile cost, {args.cxx} {' '.join(flags)} ({version}), {platform.machine()}, "
+          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the end; median of {args.rounds} "
+          f"alternating rounds")
+    print(f"{'translation unit':<24} {'seconds':>8} {'x baseline':>11} {'peak MB':>8}  target")
+    result = {"compiler": version, "flags": flags, "rounds": args.rounds, "units": {}}
+    failed = []
+    for u in UNITS:
+        med = statistics.median(times[u])
+        ratio = med / base
+        mb = memory.get(u)
+        target = TARGETS.get(u)
+        verdict = "" if target is None else (f"<= {target:g}x " + ("met" if ratio <= target else "MISSED"))
+        if target is not None and ratio > target:
+            failed.append(u)
+        print(f"{u + '.cpp':<24} {med:8.2f} {ratio:11.2f} {(mb or 0) / 1024:8.0f}  {verdict}")
+        result["units"][u] = {"seconds": med, "ratio": ratio, "peak_kb": mb, "all_seconds": times[u]}
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=2)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,30 @@
+// SPDX-License-Identifier: Apache-2.0
+// A consumer in the explicit-instantiation mode: every paradigm by name, from translation units that do not
+// compile them.
+#include <acttok/acttok.hpp>
+
+#include <cstddef>
+#include <cstdio>
+
+std::size_t fitted_vocabulary(const char* paradigm, const acttok::dataset<double>& data);
+
+int main() {
+  acttok::dataset<double> data;
+  for (int e = 0; e < 4; ++e) {
+    acttok::matrix_d ep(40, 2);
+    for (int t = 0; t < 40; ++t) {
+      ep(t, 0) = 0.1 * t + e;
+      ep(t, 1) = (t / 10) % 2;
+    }
+    data.push_back(ep);
+  }
+  for (const auto& name : acttok::any_tokenizer::names()) {
+    acttok::any_tokenizer tok = acttok::any_tokenizer::make(name);
+    tok.fit(data);
+    const auto chunk = tok.chunk(data[0]).front();
+    const double err = (tok.decode(tok.encode(chunk)) - chunk).cwiseAbs().maxCoeff();
+    std::printf("consumer: %s max error %.4f\n", name.c_str(), err);
+    if (!(err < 1.0)) return 1;
+  }
+  return fitted_vocabulary("fast", data) == 300 ? 0 : 1;
+}

@@ -1,0 +1,66 @@
+# SPDX-License-Identifier: Apache-2.0
+"""acttok: robot action tokenizers, the C++ library's code from Python.
+
+    tok = acttok.fit("fast", episodes, horizon=10, vocab_size=1024)   # or acttok.load(path_or_hf_directory)
+    ids = tok.encode_batch(chunks)                                   # (B, H, D) float32/float64 -> list[list[int]]
+    actions = tok.decode_batch(ids)                                  # -> (B, H, D) float64
+
+Every computation runs in the C++ headers (acttok::any_tokenizer); errors are acttok.Error subclasses carrying the
+C++ message: InvalidInput, DecodeError, FormatError.
+"""
+from __future__ import annotations
+
+import json as _json
+import os as _os
+
+from ._acttok import (  # noqa: F401  (re-exported)
+    DecodeError,
+    Error,
+    FormatError,
+    InvalidInput,
+    Tokenizer,
+    metrics,
+    paradigms,
+)
+from ._acttok import _make
+
+__all__ = ["Tokenizer", "Error", "InvalidInput", "DecodeError", "FormatError", "fit", "make", "load", "paradigms",
+           "metrics", "hf"]
+__version__ = "0.1.0"
+
+
+def _json_value(value):
+    # NumPy scalars and arrays (and torch tensors, via .tolist) as plain JSON values.
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise InvalidInput(f"acttok.make: option value {value!r} of type {type(value).__name__} is not a number, "
+                       "string, bool or list")
+
+
+def make(paradigm: str, **options) -> Tokenizer:
+    """An unfitted tokenizer of `paradigm` (one of acttok.paradigms()); options are the fields of the C++
+    *_options struct of that paradigm (horizon, stride, vocab_size, scale, ...)."""
+    return _make(paradigm, _json.dumps(options, default=_json_value))
+
+
+def fit(paradigm: str, episodes, *, threads: int = 0, **options) -> Tokenizer:
+    """Fits a tokenizer of `paradigm` on `episodes`, a list of (N_i, D) arrays (float32 or float64) or one
+    (B, H, D) array; `threads` = 0 uses every core."""
+    tok = make(paradigm, **options)
+    tok.fit(episodes, threads=threads)
+    return tok
+
+
+def load(path) -> Tokenizer:
+    """Reads an acttok tokenizer file, or a Hugging Face FAST directory (tokenizer.json + processor_config.json)."""
+    return Tokenizer.load(_os.fspath(path))
+
+
+def _to_json(self) -> dict:
+    """The tokenizer as the JSON document `save` writes."""
+    return _json.loads(self._to_json_text())
+
+
+Tokenizer.to_json = _to_json
+
+from . import hf  # noqa: E402  (needs Tokenizer above)

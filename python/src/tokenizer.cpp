@@ -383,7 +383,7 @@ void bind_tokenizer(nb::module_& m) {
             for (const auto& w : tok.windows(e.at(0))) out.append(nb::make_tuple(w.start, w.length));
             return out;
           },
-          arg("episode"), "The (start, length) windows the chunker cuts from a normalized (N, D) episode.")
+          arg("episode"), "The (start, length) windows the chunker cuts from a raw (N, D) episode (measured normalized).")
       .def(
           "chunk",
           [](const any_tokenizer& tok, nb::handle episode) {

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # acttok: the peer comparison (run it through bench/peer/run). On identical inputs, in one run: acttok's dct2 vs
-# scipy.fft.dct, and acttok's native BPE vs the Hugging Face tokenizers engine (npm tokenizers@0.23.2, Node.js 20)
+# scipy.fft.dct, and acttok's native BPE vs the Hugging Face tokenizers engine (PyPI tokenizers==0.23.2, bench/peer/hf.py)
 # for training and encoding. Checks that the outputs agree, prints the ratios against the targets, and writes
 # them as JSON (--json).
 #
@@ -38,7 +38,7 @@ def fast_like_chunks(rng, n, length):
 
 
 def read_codes(path):
-    """Per chunk its token count, then the ids (as written by the driver and hf.js encode-ids)."""
+    """Per chunk its token count, then the ids (as written by the driver and hf.py encode-ids)."""
     flat, out, p = np.fromfile(path, dtype=np.int32), [], 0
     while p < len(flat):
         out.append(flat[p + 1 : p + 1 + flat[p]].tolist())
@@ -99,7 +99,6 @@ def acttok_merges(path):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--driver", required=True)
-    ap.add_argument("--node-path", required=True, help="node_modules holding tokenizers@0.23.2")
     ap.add_argument("--work", required=True)
     ap.add_argument("--sequences", type=int, default=20000)
     ap.add_argument("--dct-chunks", type=int, default=8192)
@@ -125,15 +124,15 @@ def main():
     lo = int(seqs.min())
     write_sequences(w("seqs.i32"), seqs)
     write_words(w("words.txt"), seqs, lo)
-    env = dict(os.environ, NODE_PATH=args.node_path)
-    hf_js = os.path.join(os.path.dirname(os.path.abspath(__file__)), "hf.js")
+    env = dict(os.environ)
+    hf_py = [sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)), "hf.py")]
     one = dict(env, TOKENIZERS_PARALLELISM="false", RAYON_NUM_THREADS="1")
     same_merges = True
     if "train" in parts or "encode" in parts:
-        same_merges = run_train_encode(args, seqs, lo, w, env, one, hf_js, parts, results, rows)
+        same_merges = run_train_encode(args, seqs, lo, w, env, one, hf_py, parts, results, rows)
     same_chunks = True
     if "chunks" in parts:
-        same_chunks = run_chunks(args, w, one, hf_js, results, rows)
+        same_chunks = run_chunks(args, w, one, hf_py, results, rows)
     report(args, results, rows)
     if not (same_merges and same_chunks):
         sys.exit("outputs disagree (see above)")
@@ -165,7 +164,7 @@ def run_dct(args, x, h, d, w, results, rows):
                  f"max diff {r['dct']['max_abs_diff']:.1e}"))
 
 
-def run_train_encode(args, seqs, lo, w, env, one, hf_js, parts, results, rows):
+def run_train_encode(args, seqs, lo, w, env, one, hf_py, parts, results, rows):
     # ---- BPE: the same sequences for both engines ----
     # Training, both engines on 2 threads (acttok's threads argument, the engine's RAYON_NUM_THREADS), then peak RSS
     # of each process. The engine's trainer has vocab_size 30000 over the symbols it saw; acttok's alphabet is every
@@ -174,8 +173,8 @@ def run_train_encode(args, seqs, lo, w, env, one, hf_js, parts, results, rows):
     vocab = 30000 + (int(seqs.max()) - lo + 1 - used)
     two = dict(env, RAYON_NUM_THREADS="2")
     a_train, a_rss, _ = timed_run([args.driver, "bpe-train", w("seqs.i32"), str(vocab), "2", w("acttok_bpe.json")])
-    h_train, h_rss, _ = timed_run(["node", hf_js, "train", w("words.txt"), w("hf_tokenizer.json")], two)
-    _, node_rss, _ = timed_run(["node", "-e", "require('tokenizers'); console.log('{}')"], env)
+    h_train, h_rss, _ = timed_run([*hf_py, "train", w("words.txt"), w("hf_tokenizer.json")], two)
+    _, base_rss, _ = timed_run([sys.executable, "-c", "import tokenizers; print('{}')"], env)
     ma, mh = acttok_merges(w("acttok_bpe.json")), hf_merges(w("hf_tokenizer.json"))
     same_merges = ma == mh
     first_diff = next((i for i, (p, q) in enumerate(zip(ma, mh)) if p != q), min(len(ma), len(mh)))
@@ -183,7 +182,7 @@ def run_train_encode(args, seqs, lo, w, env, one, hf_js, parts, results, rows):
                             "hf_s": h_train["train_s"], "wall_ratio": h_train["train_s"] / a_train["train_s"],
                             "acttok_cpu_s": a_train["train_cpu_s"], "hf_cpu_s": h_train["train_cpu_s"],
                             "ratio": h_train["train_cpu_s"] / a_train["train_cpu_s"],
-                            "acttok_rss_mib": a_rss, "hf_rss_mib": h_rss, "node_baseline_rss_mib": node_rss,
+                            "acttok_rss_mib": a_rss, "hf_rss_mib": h_rss, "python_baseline_rss_mib": base_rss,
                             "rss_ratio": a_rss / h_rss, "acttok_merges": len(ma), "hf_merges": len(mh),
                             "identical_merges": same_merges, "first_difference": first_diff}
     r = results["bpe_train"]
@@ -192,7 +191,7 @@ def run_train_encode(args, seqs, lo, w, env, one, hf_js, parts, results, rows):
                  f"merges identical: {same_merges} ({len(ma)} vs {len(mh)}, first difference at {first_diff})"))
     rows.append(("BPE train wall, 2 threads", f"{r['acttok_s']:.2f} s", f"{r['hf_s']:.2f} s (HF)", r["wall_ratio"],
                  ">= 10x", r["wall_ratio"] >= 10, ""))
-    rows.append(("BPE train peak RSS", f"{a_rss:,.0f} MiB", f"{h_rss:,.0f} MiB (HF; node alone {node_rss:.0f})",
+    rows.append(("BPE train peak RSS", f"{a_rss:,.0f} MiB", f"{h_rss:,.0f} MiB (HF; Python alone {base_rss:.0f})",
                  r["rss_ratio"], "<= 0.25x", r["rss_ratio"] <= 0.25, ""))
 
     if "encode" in parts:
@@ -201,7 +200,7 @@ def run_train_encode(args, seqs, lo, w, env, one, hf_js, parts, results, rows):
         # chunk comparison below; here every repetition encodes the same 20,000 words.
         a_enc, _, _ = timed_run([args.driver, "bpe-encode", w("acttok_bpe.json"), w("seqs.i32"), str(args.reps),
                                  w("acttok_pieces.i32")])
-        h_enc, _, _ = timed_run(["node", hf_js, "encode", w("hf_tokenizer.json"), w("words.txt"), str(args.reps),
+        h_enc, _, _ = timed_run([*hf_py, "encode", w("hf_tokenizer.json"), w("words.txt"), str(args.reps),
                                  w("hf_pieces.i32")], one)
         pa, ph = np.fromfile(w("acttok_pieces.i32"), dtype=np.int32), np.fromfile(w("hf_pieces.i32"), dtype=np.int32)
         same = bool(pa.shape == ph.shape and (pa == ph).all())
@@ -230,7 +229,7 @@ def run_train_encode(args, seqs, lo, w, env, one, hf_js, parts, results, rows):
     return same_merges
 
 
-def run_chunks(args, w, one, hf_js, results, rows):
+def run_chunks(args, w, one, hf_py, results, rows):
     # ---- BPE encode of FAST-like chunks: native bpe (a chunk is one word) and hf_bpe (chr, UTF-8, byte level,
     # GPT-2 pieces) against the engine on the same chunks, each codec's model exported to the engine. The engine
     # keeps a word cache (10,000 words by default); it is measured with it ("warm": the same tokenizer for every
@@ -248,7 +247,7 @@ def run_chunks(args, w, one, hf_js, results, rows):
                              w(f"chunks{length}_test.i32"), "-120", "120", str(args.reps), out_dir])
         entry = {"length": length, "chunks": args.chunks}
         for codec in ("native", "hf"):
-            e, _, _ = timed_run(["node", "--expose-gc", hf_js, "encode-ids", os.path.join(out_dir, f"{codec}_tokenizer.json"),
+            e, _, _ = timed_run([*hf_py, "encode-ids", os.path.join(out_dir, f"{codec}_tokenizer.json"),
                                  os.path.join(out_dir, f"{codec}_lines.json"), str(args.reps),
                                  os.path.join(out_dir, f"{codec}_engine_ids.i32")], one)
             mine = read_codes(os.path.join(out_dir, f"{codec}_ids.i32"))

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// acttok: the BPE engine's training reproduces the Hugging Face BpeTrainer merge for merge (fixtures from npm).
+// acttok: the BPE engine's training reproduces the Hugging Face BpeTrainer merge for merge (fixtures from the PyPI tokenizers engine).
 #include "acttok/codec/detail/bpe_engine.hpp"
 
 #include "../support/data.hpp"
@@ -82,7 +82,7 @@ TEST_CASE("bpe training: merge sequence and ids equal the Hugging Face engine's"
     CAPTURE(name);
     const hf_case c = load(name);
     REQUIRE(!c.merges.empty());
-    // the npm binding trains with vocab_size 30000 and min_frequency 0
+    // the engine's default BpeTrainer (what the fixture script trains with) has vocab_size 30000 and min_frequency 0
     bpe_train_options o{30000};
     o.min_frequency = 0;
     const auto model = acttok::detail::train_bpe(c.words, c.alphabet, o);

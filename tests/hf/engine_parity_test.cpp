@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // hf_bpe against the Hugging Face tokenizers engine: encode ids, decoded symbols and training, on the chunks of
-// tests/fixtures/generate_hf_fixtures.js, for tokenizers trained by the engine and for tokenizers trained by acttok.
+// tests/fixtures/generate_hf_fixtures.py, for tokenizers trained by the engine and for tokenizers trained by acttok.
 #include "acttok/codec/hf/files.hpp"
 #include "acttok/codec/hf_bpe.hpp"
 
@@ -132,7 +132,7 @@ token_id alphabet_size(const hf_bpe& c) {
 
 TEST_CASE("engine parity: engine-trained tokenizers encode and decode identically, and acttok trains the same") {
   if (fixtures().is_null()) {
-    MESSAGE("skipped: tests/fixtures/hf_fixtures.json is missing (run generate_hf_fixtures.js)");
+    MESSAGE("skipped: tests/fixtures/hf_fixtures.json is missing (run generate_hf_fixtures.py)");
     return;
   }
   tally t;
@@ -193,7 +193,7 @@ TEST_CASE("engine parity: engine-trained tokenizers encode and decode identicall
 
 TEST_CASE("engine parity: acttok-trained tokenizers written as Hugging Face files encode identically in the engine") {
   if (fixtures().is_null()) {
-    MESSAGE("skipped: tests/fixtures/hf_fixtures.json is missing (run generate_hf_fixtures.js)");
+    MESSAGE("skipped: tests/fixtures/hf_fixtures.json is missing (run generate_hf_fixtures.py)");
     return;
   }
   const bool write = std::getenv("ACTTOK_HF_WRITE_FIXTURES") != nullptr;
@@ -212,7 +212,7 @@ TEST_CASE("engine parity: acttok-trained tokenizers written as Hugging Face file
     config.min_token = fitted.min_token();
     if (write) {
       hf::write_directory(dir, fitted, config);
-      MESSAGE("wrote ", dir.string(), " (now rerun generate_hf_fixtures.js)");
+      MESSAGE("wrote ", dir.string(), " (now rerun generate_hf_fixtures.py)");
       continue;
     }
     if (!std::filesystem::exists(dir / "tokenizer.json")) {
@@ -225,7 +225,7 @@ TEST_CASE("engine parity: acttok-trained tokenizers written as Hugging Face file
     CHECK(loaded.config == config);
     CHECK(loaded.codec.min_token() == fitted.min_token());
     if (!entry.contains("encode")) {
-      MESSAGE("skipped ", name, ": the engine has not encoded with it yet (rerun generate_hf_fixtures.js)");
+      MESSAGE("skipped ", name, ": the engine has not encoded with it yet (rerun generate_hf_fixtures.py)");
       continue;
     }
     CHECK(entry.at("engine_vocab_size").get<std::int64_t>() == fitted.vocab_size());

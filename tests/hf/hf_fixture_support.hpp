@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Test support for tests/hf: the chunk generator and hash of tests/fixtures/generate_hf_fixtures.js, in C++.
+// Test support for tests/hf: the chunk generator and hash of tests/fixtures/generate_hf_fixtures.py, in C++.
 #pragma once
 
 #include "acttok/codec/hf_bpe.hpp"

@@ -37,7 +37,7 @@ TEST_CASE("pretokenizer: GPT-2 alternatives, contractions and the \\s+(?!\\S) ba
 TEST_CASE("pretokenizer: split agrees with the engine on 3000 random strings") {
   const auto& fx = acttok::test::hf::fixtures();
   if (fx.is_null()) {
-    MESSAGE("skipped: tests/fixtures/hf_fixtures.json is missing (run generate_hf_fixtures.js)");
+    MESSAGE("skipped: tests/fixtures/hf_fixtures.json is missing (run generate_hf_fixtures.py)");
     return;
   }
   std::size_t n = 0, wrong = 0;

@@ -15,7 +15,7 @@ using acttok::hf::char_class;
 using acttok::hf::classify;
 
 TEST_CASE("unicode: classes agree with the tokenizers engine on every non-surrogate code point") {
-  // hf_unicode_classes.txt is written by generate_hf_unicode.js from the engine's pre-tokenizer.
+  // hf_unicode_classes.txt is written by generate_hf_unicode_classes.py from the engine's pre-tokenizer.
   std::ifstream in(acttok::test::fixture("hf_unicode_classes.txt"));
   REQUIRE(in);
   std::vector<std::pair<std::uint32_t, char>> runs;

@@ -31,7 +31,7 @@ struct hf_bpe_options {
   std::uint64_t min_frequency = 2;     ///< stop when the best pair count is below it
   std::size_t max_token_length = 10000;  ///< BpeTrainer max_token_length (chars); 0 = unlimited
   /// true: initial alphabet chr(0 … max−min) plus the byte-level chars seen, as FAST's fit() passes it.
-  /// false: only the chars seen, as a default `BpeTrainer` (what the npm binding trains with).
+  /// false: only the chars seen, as a default `BpeTrainer` (what Tokenizer.train(files) without a trainer uses).
   bool full_alphabet = true;
 };
 

@@ -54,6 +54,7 @@ class ActionProcessor:
             raise InvalidInput(f"ActionProcessor: the {tokenizer.paradigm} tokenizer's codes are real values, "
                                "expected a tokenizer of token ids")
         self.tokenizer = tokenizer
+        self._encode_batch = tokenizer.encode_batch
         self.decode_mode = decode_mode
         self.threads = threads
         self.time_horizon = None
@@ -66,9 +67,13 @@ class ActionProcessor:
         return self.tokenizer.vocab_size
 
     def __call__(self, action_chunk) -> list[list[int]]:
-        a = _batch(action_chunk, f"{type(self).__name__}.__call__")
-        self.called_time_horizon, self.called_action_dim = a.shape[1], a.shape[2]
-        return self.tokenizer.encode_batch(a, threads=self.threads)
+        # A (B, H, D) NumPy array goes straight to C++ (the one-chunk call's overhead is mostly Python's).
+        if type(action_chunk) is not np.ndarray or action_chunk.ndim != 3:
+            action_chunk = _batch(action_chunk, f"{type(self).__name__}.__call__")
+        shape = action_chunk.shape
+        self.called_time_horizon = shape[1]
+        self.called_action_dim = shape[2]
+        return self._encode_batch(action_chunk, self.threads)
 
     def decode(self, tokens, *, time_horizon: int | None = None, action_dim: int | None = None) -> np.ndarray:
         # The reference's shape priority, sticky like its attributes: keyword, then earlier value, then the last

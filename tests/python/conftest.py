@@ -42,7 +42,7 @@ def episodes() -> list[np.ndarray]:
 @pytest.fixture(scope="session")
 def tool() -> str:
     """The acttok command-line tool (the C++ side of the parity tests): ACTTOK_TOOL, else build/examples/acttok."""
-    path = os.environ.get("ACTTOK_TOOL") or str(ROOT / "build" / "examples" / "acttok" / "acttok")
+    path = os.environ.get("ACTTOK_TOOL") or str(ROOT / "build" / "examples" / "acttok")
     if not (os.path.isfile(path) and os.access(path, os.X_OK)):
         pytest.skip(f"the acttok tool is not built at {path} (set ACTTOK_TOOL); C++ parity tests skipped")
     return path

@@ -36,9 +36,9 @@ def data(tmp_path_factory):
     folder = tmp_path_factory.mktemp("parity")
     train = smooth_episodes(seed=21, count=12, dims=3, steps=(50, 80))
     # CSV holds repr() values, which read back to the same doubles; evaluate on chunks written one per episode so
-    # that `acttok encode` cuts exactly these chunks.
+    # that `acttok encode` cuts exactly these chunks (windows of the training data: inside every fitted range).
     write_csv(folder / "train.csv", train)
-    chunks = chunks_of(smooth_episodes(seed=22, count=6, dims=3, steps=(40, 60)), HORIZON)
+    chunks = chunks_of(train, HORIZON)[::3]
     write_csv(folder / "chunks.csv", list(chunks))
     return folder, train, chunks
 

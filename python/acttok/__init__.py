@@ -19,7 +19,6 @@ from ._acttok import (  # noqa: F401  (re-exported)
     FormatError,
     InvalidInput,
     Tokenizer,
-    metrics,
     paradigms,
 )
 from ._acttok import _make
@@ -63,4 +62,4 @@ def _to_json(self) -> dict:
 
 Tokenizer.to_json = _to_json
 
-from . import hf  # noqa: E402  (needs Tokenizer above)
+from . import hf, metrics  # noqa: E402  (hf needs Tokenizer above)

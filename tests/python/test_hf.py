@@ -67,7 +67,7 @@ def test_fit_gives_the_reference_fits_vocabulary_and_merges(engine_fitted, tmp_p
     assert ours(train) == ref.encode(train)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, database=None)  # nothing written into the source tree
 @given(seed=st.integers(0, 2**32 - 1), dims=st.integers(1, 9), horizon=st.integers(1, 24),
        amplitude=st.floats(0.01, 3.0), f32=st.booleans())
 def test_any_chunk_gives_the_engines_ids(seed, dims, horizon, amplitude, f32):

@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 import acttok
+import acttok.metrics
 from acttok import metrics
+
+
+def test_the_module_lists_every_native_metric():
+    from acttok import _acttok
+    assert sorted(metrics.__all__) == sorted(n for n in dir(_acttok.metrics) if not n.startswith("_"))
+    assert acttok.metrics.a_vi is metrics.a_vi
 
 
 def test_smoothness_metrics_are_mean_l1_of_differences():

@@ -104,3 +104,19 @@ def test_unfitted_tokenizer():
 def test_hf_directory_loads_as_fast_hf():
     tok = acttok.load(FIXTURES / "hf_acttok_small")
     assert tok.paradigm == "fast-hf" and tok.vocab_size > 0 and tok.dims == 0
+
+
+def test_every_paradigm_takes_its_own_options(episodes):
+    vq = acttok.fit("vq", episodes, horizon=4, layers=2, codes=16)
+    assert vq.vocab_size == 2 * 16  # one id range per layer
+    assert len(vq.encode(chunks_of(episodes, 4)[0])) == 2
+    bins = acttok.fit("binning", episodes, horizon=2, bins=64)
+    assert bins.vocab_size == 64
+    assert acttok.fit("fourier-flow", episodes, horizon=8, keep=3).encode(chunks_of(episodes, 8)[0]).shape == (9,)
+    with pytest.raises(acttok.InvalidInput, match=r"unknown option 'layers' for paradigm 'fast', expected one of "
+                                                  r"horizon, stride, scale, vocab_size, min_frequency"):
+        acttok.make("fast", layers=3)
+    with pytest.raises(acttok.InvalidInput, match=r"option codes is 2.5, expected an integer"):
+        acttok.make("vq", codes=2.5)
+    with pytest.raises(acttok.InvalidInput, match=r"option min_frequency is -1, expected a non-negative integer"):
+        acttok.make("fast", min_frequency=-1)

@@ -19,7 +19,7 @@ namespace acttok {
 /// reference expects normalized input; openpi normalizes outside). Encoding never checks an alphabet: like the
 /// reference it clamps below min_token and has no upper clamp (code points the reference would crash on are an
 /// invalid_input).
-/// @see fast-reference.md §1; DESIGN.md "Interoperability with the reference FAST"
+/// @see docs/hf-compatibility.md
 using fast_hf = tokenizer<identity_normalizer, fixed_chunker, dct2, scale_round, hf_bpe>;
 
 struct fast_hf_options {

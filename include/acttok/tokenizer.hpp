@@ -64,7 +64,7 @@ concept counts_nonzero = requires(const Q q, const matrix_d& x) {
 /// and back. Flattening between Q and C is row-major over [R, D] (FAST's order: all dimensions' frequency 0 first).
 /// Decoding a variable-length code infers H from the symbol count; a count that is not a multiple of D is a
 /// decode_error, never a silent reshape.
-/// @see DESIGN.md "One interface"; Pertsch et al. 2025 (FAST)
+/// @see docs/architecture.md; Pertsch et al. 2025 (FAST)
 template <Normalizer N, Chunker K, Transform T, Quantizer Q, Codec C>
 class tokenizer {
   static_assert(std::same_as<typename Q::symbol_type, typename C::symbol_type>,

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Bad-input table, actions side: what fit and encode do with actions they cannot take (one TEST_CASE per row of
-// /work/notes/bad_input_table.md, named "bad input: <row>").
+// docs/bad-input.md, named "bad input: <row>").
 #include <doctest/doctest.h>
 
 #include <limits>

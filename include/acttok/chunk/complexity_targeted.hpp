@@ -101,13 +101,11 @@ enum class chunk_starts {
 /// the measure. The padded rows and prefix sums are prepared only as far as windows reach, and buffers live on in the
 /// thread (no allocation per episode beyond the result). The windows are identical to the literal algorithm's
 /// (`detail::naive_targeted_windows`, which any other measure uses); bench_chunking times three ways on the shared
-/// datasets at levels 1–4 (bench/RESULTS.md): against the literal algorithm with every window's DCT planned afresh,
-/// 11.7–67× on pusht, 13–38× on robosuite, 7.1–14× on unitree_g1, 5.5–23× on the 10-step episodes of
-/// bridge_octo_debug; against the same algorithm on dct2's cached plans, 1.8–6.1× (session 5, two runs). What bounds
-/// it: the lengths between the provable skip (40–83% of the crossing length) and the crossing have counts within a
+/// datasets at levels 1–4 (docs/performance.md): against the literal algorithm with every window's DCT planned
+/// afresh and against the same algorithm on dct2's cached plans. What bounds it: the lengths between the provable skip (40–83% of the crossing length) and the crossing have counts within a
 /// factor 2 of C, which the energy bounds do not separate from C, so their low-frequency rows must be computed; at
 /// levels 1–2 a fixed cost per start and per episode remains.
-/// @see Stable-FAST (papers/stable-fast.txt) §4, Algorithm 1, Appendix D
+/// @see the Stable-FAST paper, §4, Algorithm 1, Appendix D
 class complexity_targeted_chunker {
  public:
   static constexpr std::string_view kind = "complexity_targeted";

@@ -33,7 +33,7 @@ namespace acttok {
 /// reproduces that exactly by clamping the decoded symbol to [lo, hi] (with OpenVLA's `uniform_bins`, symbols 255
 /// and 256 share the last center, so clamping to 256 equals the reference's clamp to center 254). Use it only to
 /// match the reference; it hides model errors.
-/// @see reference/fast-reference.md §3 (OpenVLA ActionTokenizer, MiniVLA id mapping)
+/// @see OpenVLA's ActionTokenizer; MiniVLA's id mapping
 class direct {
  public:
   using symbol_type = symbol;

@@ -58,7 +58,7 @@ struct hf_bpe_flags {
 /// U+FFFD) for the tokenizer's "reference" and "relaxed" modes.
 ///
 /// Ids are the Hugging Face ids of the vocab, so a model trained on the reference emits the same ids.
-/// @see fast-reference.md §1 (Encode, Decode, fit(), HF tokenizers components) and its quirks list
+/// @see docs/hf-compatibility.md (encode, decode, fit() and the reference's quirks)
 class hf_bpe {
  public:
   using symbol_type = symbol;

@@ -130,7 +130,7 @@ template <Real S>
 /// @returns  P values, one per position (row-major positions of the chunk, as the codec flattens them)
 /// @throws invalid_input  if the column count differs from `values.size()`, a logit or value is not finite, or
 ///                        the temperature is not a finite positive number
-/// @see papers/continuous-action-heads.txt §3.2.3 (Logit-Weighted Expectation head)
+/// @see the continuous action heads paper, §3.2.3 (Logit-Weighted Expectation head)
 [[nodiscard]] inline std::vector<double> logit_expectation(const Eigen::Ref<const matrix_f>& logits,
                                                            std::span<const double> values, double temperature = 1.0) {
   return detail::logit_expectation_impl<float>(logits, values, temperature);

@@ -18,7 +18,7 @@ namespace acttok {
 
 /// Continuous codec: code = symbols (reals, row-major over [R, D]). What a flow-matching or regression head
 /// predicts directly, e.g. the first K DCT coefficients per dimension (Fourier flow matching).
-/// @see DESIGN.md, paradigm fourier_flow
+/// @see docs/paradigms/fourier-flow.md
 class passthrough {
  public:
   using symbol_type = double;

@@ -108,7 +108,7 @@ inline void nearest_codes(const Eigen::Ref<const matrix_d>& x, const matrix_d& c
 /// MiniVLA); `id_convention::per_layer` emits l·K + c, so each layer has its own K ids (VQ-VLA). The raw id r is
 /// then mapped with `mapping::offset` (offset + r) or `mapping::from_end` (V − 1 − r: MiniVLA's
 /// `tokenizer_len − 1 − code`, VQ-VLA's `vocab − 1 − (code + 256·q)`).
-/// @see reference/fast-reference.md §3 (MiniVLA VQ, VQ-VLA); DESIGN.md (VQ search as one matrix product)
+/// @see MiniVLA's VQ action chunking, VQ-VLA; docs/paradigms/vq.md (the search as one matrix product)
 class residual_vq {
  public:
   using symbol_type = double;

@@ -188,7 +188,7 @@ class csv_line_reader {
 ///                       header, ragged row (found n fields, expected m), non-numeric field (quoted), NaN/Inf, an
 ///                       episode index that is not contiguous and increasing from 0, `t` not restarting at 0 or not
 ///                       consecutive, a header without rows
-/// @see /work/shared/data/PROVENANCE.md (the format)
+/// @see docs/file-formats.md (the CSV layout)
 [[nodiscard]] inline labeled_dataset read_csv(const std::filesystem::path& file) {
   constexpr std::string_view where = "acttok::read_csv";
   detail::csv_line_reader lines(file, where);

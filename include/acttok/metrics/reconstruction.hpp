@@ -132,7 +132,7 @@ inline reconstruction_error reconstruction_accumulator::result() const {
 /// @param reconstruction  N×D decoded actions
 /// @returns  MAE, RMSE and max |error| over all entries; mean, population std and max |error| per dimension
 /// @throws invalid_input  if the shapes differ (naming both shapes), the input is empty, or an entry is NaN/Inf
-/// @see papers/continuous-action-heads.txt §3.3 (per-dimension mean, std and max absolute error)
+/// @see the continuous action heads paper, §3.3 (per-dimension mean, std and max absolute error)
 [[nodiscard]] inline reconstruction_error measure_reconstruction(const Eigen::Ref<const matrix_d>& original,
                                                                  const Eigen::Ref<const matrix_d>& reconstruction) {
   reconstruction_accumulator acc;

@@ -54,7 +54,7 @@ inline double mean_l1_difference(const Eigen::Ref<const matrix_d>& x, int order,
 /// @param trajectory  N×D, one row per timestep
 /// @returns           ≥ 0; 0 for piecewise-linear motion at constant velocity
 /// @throws invalid_input  if N < 3 (naming N), D = 0, or a value is NaN/Inf (naming its position)
-/// @see Stable-FAST, eq. 2 (papers/stable-fast.txt), after Valle et al. 2025
+/// @see Stable-FAST, eq. 2, after Valle et al. 2025
 [[nodiscard]] inline double a_vi(const Eigen::Ref<const matrix_d>& trajectory) {
   return detail::mean_l1_difference(trajectory, 2, "acttok::a_vi");
 }

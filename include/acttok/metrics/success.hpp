@@ -67,7 +67,7 @@ struct threshold_success {
 
 /// Counts, over many predicted/true action pairs (chunks or episodes of any length), the timesteps whose L1 error
 /// is below each threshold. Every timestep is one trial, whatever chunk it came from.
-/// @see papers/continuous-action-heads.txt §3.3: "the per time step L1 error between the predicted 7/14
+/// @see the continuous action heads paper, §3.3: "the per time step L1 error between the predicted 7/14
 ///      dimensional action and the ground truth action. A prediction is counted as successful if this L1 error is
 ///      below a threshold τ", τ ∈ {0.1, ..., 0.6}
 class success_accumulator {

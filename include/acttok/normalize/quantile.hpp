@@ -15,7 +15,7 @@ namespace acttok {
 /// of the dataset) to [-1, 1]: x' = 2 (x − q_lo) / (q_hi − q_lo) − 1. Values beyond the quantiles go beyond ±1
 /// unless `clip` is set (openpi does not clip; lerobot's QUANTILES mode and OpenVLA do; clipping is not invertible).
 /// A constant dimension (q_hi == q_lo) is shifted only: x' = x − q_lo, so it maps to 0 and stays invertible.
-/// @see openpi transforms.py (Normalize with quantiles); fast-reference.md §1 "openpi wrapper"
+/// @see openpi transforms.py (Normalize with quantiles)
 class quantile_normalizer {
  public:
   static constexpr std::string_view kind = "quantile";

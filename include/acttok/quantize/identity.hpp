@@ -16,7 +16,7 @@ namespace acttok {
 
 /// Continuous "quantizer": symbols are the coefficients widened to double. Used by paradigms whose code is real
 /// (residual VQ over raw chunks, Fourier flow-matching coefficients).
-/// @see DESIGN.md, paradigms vq and fourier_flow
+/// @see docs/paradigms/vq.md, docs/paradigms/fourier-flow.md
 class identity_quantizer {
  public:
   using symbol_type = double;

@@ -27,7 +27,7 @@ enum class out_of_range {
 /// FAST's quantizer: symbol = round(γ·x), ties to even (`np.around`; here round_even, equal to `std::nearbyint` in
 /// the default rounding mode), computed in the input's precision (float32 stays float32, as scipy/numpy do). Fitting records the range of
 /// symbols seen, which becomes the BPE alphabet. Dequantize is s / γ in double (the reference's `coeff / scale`).
-/// @see Pertsch et al. 2025 (FAST); fast-reference.md quirk 1
+/// @see Pertsch et al. 2025 (FAST); docs/hf-compatibility.md (np.around)
 class scale_round {
  public:
   using symbol_type = symbol;

@@ -23,7 +23,7 @@ namespace acttok {
 /// keeps the map invertible instead of dividing by zero. Gives flow-matching targets of unit scale per coefficient
 /// (DCT coefficients of actions fall off with frequency by orders of magnitude).
 /// Symbols are doubles (continuous); the shape R×D is fixed by `fit`.
-/// @see papers/fourier-flow-matching.txt (targets in coefficient space)
+/// @see the Fourier flow matching paper (targets in coefficient space)
 class standardize {
  public:
   using symbol_type = double;

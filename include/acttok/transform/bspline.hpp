@@ -50,7 +50,7 @@ struct bspline_cache {
 /// another sampling rate. rows_for(H) = n for every H; natural_length is 0 (the chunker fixes the length).
 /// BEAST composes this with `uniform_bins` (plain convention, range fitted on the control points) and the
 /// `direct` codec, giving a fixed n·D tokens per chunk, ordered basis-major as in the paper.
-/// @see reference/fast-reference.md §4 (BEAST, OmniSAT)
+/// @see BEAST (Zhou et al. 2025), OmniSAT
 class bspline {
  public:
   static constexpr std::string_view kind = "bspline";

@@ -480,7 +480,7 @@ class bpe_model {
     // A pair without a merge (rank npos) makes pos a list of its own: no level, no bit, and no store shared with
     // other such positions (a common sink list would chain every insertion through memory). The helpers are forced
     // inline: out of line (GCC's choice for insert, called three times) the captured counters and pointers live on
-    // the stack and every call reloads them (7-14% of encode, A/B).
+    // the stack and every call reloads them (7-14% of encode).
     const auto insert = [&](std::uint32_t pos, std::uint32_t rank) ACTTOK_BPE_INLINE_LAMBDA {
       const bool merges_here = rank < sink;
       const std::uint32_t w = merges_here ? rank >> 6 : spare_word;
@@ -1601,7 +1601,7 @@ class bpe_trainer {
     if (q == none) return;  // an untracked pair (over the length limit): its count is never read
     pair_state& qs = pairs_[q];
     qs.count -= c;
-    // No compaction here: a loss never grows the list, and compacting lists that only shrink was a tenth of the
+    // No compaction here: a loss never grows the list, and compacting lists that only shrink costs a tenth of the
     // training time (a scan of scattered nodes). Their stale positions go when the pair is merged (apply), or when
     // it gains again (gain), so the memory stays bounded by the positions ever listed.
     --qs.where.live;

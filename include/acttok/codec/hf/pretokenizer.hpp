@@ -19,7 +19,7 @@ namespace acttok::hf {
 /// `\s+(?!\S)` backtracks one whitespace char when the run is followed by a non-space. Every code point is in
 /// exactly one piece (one of the alternatives always matches), so pieces tile the text.
 /// Calls `piece(first, last)` with half-open code point indices, in order.
-/// @see tokenizers/src/pre_tokenizers/byte_level.rs (RE), fast-reference.md quirk 4
+/// @see Hugging Face tokenizers, pre_tokenizers/byte_level.rs (the regex); docs/hf-compatibility.md
 template <class F>
 void split_gpt2(std::span<const char32_t> text, F&& piece) {
   const std::size_t n = text.size();

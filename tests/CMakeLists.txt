@@ -62,3 +62,13 @@ if(ACTTOK_BUILD_EXAMPLES)
   add_test(NAME example.quickstart COMMAND acttok_quickstart WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(example.quickstart PROPERTIES PASS_REGULAR_EXPRESSION "tokens for 70 values; max \\|error\\| 0\\.")
 endif()
+
+# The README's first programs are the committed example files, and every relative link in README.md and docs/
+# resolves (tests/docs/check_docs.py).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME docs.links_and_examples
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_docs.py ${PROJECT_SOURCE_DIR})
+else()
+  message(STATUS "acttok: no Python 3 interpreter, so the docs check (tests/docs/check_docs.py) is not registered")
+endif()

@@ -68,7 +68,7 @@ void BM_DctInverseBatch(benchmark::State& state) {
   set_rates(state, kBatch, h, d);
 }
 
-// The plain dense product basis(H)·chunk (Eigen), what dct2 did before the folded kernels: the baseline.
+// The plain dense product basis(H)·chunk (Eigen), the textbook method: the baseline for the folded kernels.
 template <class S>
 void BM_DctDenseEigenBatch(benchmark::State& state) {
   const index h = state.range(0), d = state.range(1);

@@ -93,7 +93,7 @@ TEST_CASE("hf_bpe: to_json / from_json round-trips the model and its flags") {
 }
 
 // Fuzz finding F4: j.at("options") let nlohmann's json::out_of_range escape instead of a format_error.
-TEST_CASE("hf_bpe: a missing or ill-typed options field is a format_error naming it (fuzz F4)") {
+TEST_CASE("hf_bpe: a missing or ill-typed options field is a format_error naming it") {
   const json good = small_codec().to_json();
   json bad = good;
   bad.erase("options");

@@ -38,7 +38,7 @@ TEST_CASE("logit_expectation: hand-computed softmax-weighted means") {
 }
 
 TEST_CASE("logit_expectation: bin values near the double range give a finite mean inside it") {
-  // Σ w·v overflows for values near ±DBL_MAX (fuzz finding); the mean of finite values is finite and within them.
+  // Σ w·v overflows for values near ±DBL_MAX (a fuzz regression input too); the mean of finite values is finite and within them.
   constexpr double big = std::numeric_limits<double>::max();
   const std::vector<double> values = {-big, -big, 1.0};
   const matrix_d logits = matrix_d::Zero(1, 3);  // equal weights

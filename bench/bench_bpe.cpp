@@ -17,7 +17,7 @@ namespace {
 using acttok::symbol;
 using acttok::token_id;
 
-// Random walks over [0, values): the training input of the issue-7 targets (20,000 × 700 over 61 values). Walks
+// Random walks over [0, values): the BPE training input (20,000 × 700 over 61 values). Walks
 // have long runs of similar values, so merges keep finding pairs for thousands of steps.
 std::vector<std::vector<symbol>> walks(std::size_t count, std::size_t length, symbol values, unsigned seed) {
   std::mt19937_64 rng(seed);

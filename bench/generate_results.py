@@ -23,6 +23,7 @@ import shlex
 import subprocess
 import sys
 import tempfile
+import textwrap
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -95,12 +96,15 @@ def machine(build: Path) -> list[str]:
                 os_name = line.split("=", 1)[1].strip('"')
     except OSError:
         pass
+    data_dir = Path(cache.get("ACTTOK_SHARED_DATA_DIR", ""))
+    sets = sorted(p.parent.name for p in data_dir.glob("*/actions.csv")) if data_dir.is_dir() else []
     return [
         f"CPU: {cpu}, {os.cpu_count()} logical cores; SIMD: {', '.join(simd) or 'none detected'}",
         f"memory: {mem_kib / 2**20:.1f} GiB; OS: {os_name}",
         f"compiler: {version[0] if version else compiler}",
         f"flags: {flags_used or '(none)'} (CMake {build_type}; no -march: the DCT and chunking kernels are compiled "
         "per instruction set and picked at run time)",
+        "shared datasets: " + (", ".join(sets) if sets else "absent (the cases that need them report a skip)"),
         f"load average when the run started: {' '.join(Path('/proc/loadavg').read_text().split()[:3])}",
     ]
 
@@ -113,22 +117,27 @@ def si(value: float) -> str:
 
 
 def time_text(value: float, unit: str) -> str:
-    return f"{value:,.4g} {unit}"
+    ns = value * {"ns": 1.0, "us": 1e3, "ms": 1e6, "s": 1e9}[unit]
+    for scale, suffix in ((1e9, "s"), (1e6, "ms"), (1e3, "µs")):
+        if ns >= 10 * scale:
+            return f"{ns / scale:,.4g} {suffix}"
+    return f"{ns:,.4g} ns"
 
 
 def benchmark_table(results: dict) -> list[str]:
     rows = [b for b in results["benchmarks"]
             if b.get("run_type") == "iteration" or b.get("aggregate_name") == "median"]
     counters = [c for c in RATE_COUNTERS if any(c in b for b in rows)]
-    lines = ["| case | CPU time | " + " | ".join(counters) + (" |" if counters else "|"),
-             "|---|---:|" + "---:|" * len(counters)]
+    lines = ["| case | CPU time | wall time | " + " | ".join(counters) + (" |" if counters else "|"),
+             "|---|---:|---:|" + "---:|" * len(counters)]
     for b in rows:
         if b.get("error_occurred"):
-            lines.append(f"| `{b['run_name']}` | skipped: {b.get('error_message', '')} |" + " |" * len(counters))
+            lines.append(f"| `{b['run_name']}` | skipped: {b.get('error_message', '')} | |" + " |" * len(counters))
             continue
         name = f"`{b['run_name']}`" + (f" ({b['label']})" if b.get("label") else "")
         cells = [si(b[c]) if c in b else "" for c in counters]
-        lines.append(f"| {name} | {time_text(b['cpu_time'], b['time_unit'])} | " + " | ".join(cells)
+        lines.append(f"| {name} | {time_text(b['cpu_time'], b['time_unit'])} | {time_text(b['real_time'], b['time_unit'])} | "
+                     + " | ".join(cells)
                      + (" |" if cells else "|"))
     return lines
 
@@ -142,6 +151,7 @@ def main() -> int:
     ap.add_argument("--no-peer", action="store_true", help="skip the peer comparison (bench/peer/run)")
     ap.add_argument("--filter", default="", help="--benchmark_filter for every executable")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--peer-timeout", type=int, default=3600, help="seconds before the peer comparison is abandoned")
     args = ap.parse_args()
     build = args.build.resolve()
 
@@ -178,7 +188,9 @@ def main() -> int:
     peer = ROOT / "bench" / "peer" / "run"
     peer_args = (["--sequences", "2000", "--dct-chunks", "2048", "--chunks", "1000", "--reps", "1"] if args.quick
                  else ["--sequences", "20000", "--dct-chunks", "8192", "--reps", "5"])
-    peer_env = dict(os.environ, ACTTOK_PEER_BUILD=str(build / "peer"))
+    # An unreachable package registry fails the peer run in seconds instead of npm's minutes of retries.
+    peer_env = dict(os.environ, ACTTOK_PEER_BUILD=str(build / "peer"), npm_config_fetch_retries="0",
+                    npm_config_fetch_timeout="20000")
     sections += ["## Peer comparison (`bench/peer/run`)", ""]
     if args.no_peer:
         sections += ["Not run (`--no-peer`).", ""]
@@ -187,7 +199,12 @@ def main() -> int:
         sections += ["Not run: `bench/peer/run` is not in this source tree.", ""]
     else:
         commands.append(shown([str(peer), *peer_args]))
-        proc = subprocess.run([str(peer), *peer_args], capture_output=True, text=True, env=peer_env)
+        try:
+            proc = subprocess.run([str(peer), *peer_args], capture_output=True, text=True, env=peer_env,
+                                  timeout=args.peer_timeout)
+        except subprocess.TimeoutExpired as e:
+            out = e.stdout.decode() if isinstance(e.stdout, bytes) else (e.stdout or "")
+            proc = subprocess.CompletedProcess(e.cmd, 124, out, f"timed out after {args.peer_timeout} s")
         if proc.returncode == 0:
             sections += ["```", proc.stdout.rstrip(), "```", ""]
         else:
@@ -198,14 +215,17 @@ def main() -> int:
                          "```", tail, "```", ""]
 
     finished = datetime.datetime.now(datetime.timezone.utc)
-    text = [
-        "# acttok performance",
-        "",
-        "Written by `bench/generate_results.py`" + (" --quick" if args.quick else "") + "; do not edit by hand, run "
+    intro = (
+        "Written by `bench/generate_results.py" + (" --quick" if args.quick else "") + "`; do not edit by hand, run "
         "the script again to replace it. Throughputs are per core: Google Benchmark's rates divide by CPU time, "
         "so another job on the machine costs wall time more than the figures. Each case is "
         + ("**one short run** (`--quick`: `--benchmark_min_time=0.05`, one repetition), so expect ±20% noise."
-           if args.quick else "the median of 3 repetitions of at least 0.5 s."),
+           if args.quick else "the median of 3 repetitions of at least 0.5 s.")
+        + " Cases marked `real_time` (the thread-count cases) report rates per wall-clock second.")
+    text = [
+        "# acttok performance",
+        "",
+        *textwrap.wrap(intro, 118, break_on_hyphens=False),
         "",
         f"Run from {started:%Y-%m-%d %H:%M} to {finished:%H:%M} UTC.",
         "",
@@ -221,8 +241,9 @@ def main() -> int:
         *commands,
         "```",
         "",
-        "Case names are `BM_<what>/<arguments>`; the argument names are in each benchmark's source "
-        "(`bench/bench_<area>.cpp`). `chunks/s` counts chunks encoded, decoded or transformed per CPU second.",
+        *textwrap.wrap("Case names are `BM_<what>/<arguments>`; the argument names are in each benchmark's source "
+                       "(`bench/bench_<area>.cpp`). `chunks/s` counts chunks encoded, decoded or transformed per "
+                       "second.", 118, break_on_hyphens=False),
         "",
         *sections,
     ]

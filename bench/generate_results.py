@@ -22,13 +22,44 @@ import platform
 import shlex
 import subprocess
 import sys
-import tempfile
 import textwrap
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 # Rate counters the suite reports, in the order a table shows them.
 RATE_COUNTERS = ["chunks/s", "values/s", "symbols/s", "steps/s", "vectors/s"]
+
+
+# The summary at the top of the file (and quoted by the README): (what, executable, case, counter or "cpu_time").
+SUMMARY = [
+    ("DCT-II of a 50×14 double chunk, batched", "acttok_bench_dct", "BM_DctForwardBatch<double>/H:50/D:14", "chunks/s"),
+    ("FAST encode of a 10×7 chunk (BPE 1024)", "acttok_bench_paradigms", "BM_Encode<fast_case>", "chunks/s"),
+    ("FAST decode of the same codes", "acttok_bench_paradigms", "BM_Decode<fast_case>", "chunks/s"),
+    ("BPE encode of a 350-symbol chunk, native", "acttok_bench_bpe", "BM_BpeEncodeNative/350", "chunks/s"),
+    ("BPE encode of a 350-symbol chunk, Hugging Face compatible", "acttok_bench_bpe", "BM_BpeEncodeHf/350",
+     "chunks/s"),
+    ("BPE training on 20,000 × 700 symbols, vocabulary 30,000", "acttok_bench_bpe",
+     "BM_BpeTrainVocab30k/20000/iterations:1", "cpu_time"),
+    ("Stable-FAST chunking of robosuite_panda_osc at level 2", "acttok_bench_chunking", "BM_ChunkFast/2/2",
+     "chunks/s"),
+    ("… the literal algorithm on the same episodes", "acttok_bench_chunking", "BM_ChunkLiteral/2/2", "chunks/s"),
+]
+
+
+def summary_table(results: dict[str, dict], build: Path, mode: list[str]) -> list[str]:
+    lines = ["| what | figure | command |", "|---|---:|---|"]
+    for what, bench, case, measure in SUMMARY:
+        rows = [b for b in results.get(bench, {}).get("benchmarks", [])
+                if b["run_name"] == case and (b.get("run_type") == "iteration" or b.get("aggregate_name") == "median")]
+        if not rows or rows[0].get("error_occurred") or (measure != "cpu_time" and measure not in rows[0]):
+            figure = "not measured"
+        elif measure == "cpu_time":
+            figure = time_text(rows[0]["cpu_time"], rows[0]["time_unit"]) + " CPU"
+        else:
+            figure = f"{si(rows[0][measure])} {measure}"
+        cmd = shown([str(build / "bench" / bench), *mode, f"--benchmark_filter=^{case}$"])
+        lines.append(f"| {what} | {figure} | `{cmd}` |")
+    return lines
 
 
 def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
@@ -174,16 +205,19 @@ def main() -> int:
     about_machine = machine(build)
     sections, commands = [], [shown(configure_shown) + " > /dev/null",
                               shown(["cmake", "--build", str(build), "--target", *benches, f"-j{args.jobs}"])]
-    with tempfile.TemporaryDirectory() as tmp:
-        for bench in benches:
-            exe = build / "bench" / bench
-            out = Path(tmp) / f"{bench}.json"
-            cmd = [str(exe), *mode]
-            commands.append(shown(cmd))
-            run([*cmd, "--benchmark_format=console", f"--benchmark_out={out}", "--benchmark_out_format=json"],
-                stdout=sys.stderr)
-            results = json.loads(out.read_text())
-            sections += [f"## `{bench}`", "", *benchmark_table(results), ""]
+    results_dir = build / "results"
+    results_dir.mkdir(parents=True, exist_ok=True)
+    all_results: dict[str, dict] = {}
+    for bench in benches:
+        exe = build / "bench" / bench
+        out = results_dir / f"{bench}.json"
+        cmd = [str(exe), *mode]
+        commands.append(shown(cmd))
+        run([*cmd, "--benchmark_format=console", f"--benchmark_out={out}", "--benchmark_out_format=json"],
+            stdout=sys.stderr)
+        results = json.loads(out.read_text())
+        all_results[bench] = results
+        sections += [f"## `{bench}`", "", *benchmark_table(results), ""]
 
     peer = ROOT / "bench" / "peer" / "run"
     peer_args = (["--sequences", "2000", "--dct-chunks", "2048", "--chunks", "1000", "--reps", "1"] if args.quick
@@ -228,6 +262,10 @@ def main() -> int:
         *textwrap.wrap(intro, 118, break_on_hyphens=False),
         "",
         f"Run from {started:%Y-%m-%d %H:%M} to {finished:%H:%M} UTC.",
+        "",
+        "## Summary",
+        "",
+        *summary_table(all_results, build, [m for m in mode if not m.startswith("--benchmark_filter")]),
         "",
         "## Machine",
         "",

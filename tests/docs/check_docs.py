@@ -3,7 +3,9 @@
 """Checks the documentation against the source tree:
 
 1. each first program shown in README.md is byte for byte the committed example file it names;
-2. every relative link and image in README.md and docs/**/*.md resolves to a file or folder of the tree, and every
+2. the table rows of the README's "Performance" section are quoted from docs/performance.md, which
+   bench/generate_results.py writes;
+3. every relative link and image in README.md and docs/**/*.md resolves to a file or folder of the tree, and every
    #fragment to a heading of the page it points at (GitHub's anchor rules).
 
     tests/docs/check_docs.py [SOURCE_DIR]      (exit 0: all good; 1: each problem printed on its own line)
@@ -65,6 +67,19 @@ def check_examples(root: Path, readme: str) -> list[str]:
     return problems
 
 
+def check_performance_quote(root: Path, readme: str) -> list[str]:
+    section = re.search(r"^## Performance\n(.*?)(?=^## )", readme, re.S | re.M)
+    if not section:
+        return ["README.md: no '## Performance' section"]
+    generated = root / "docs" / "performance.md"
+    if not generated.is_file():
+        return ["README.md: quotes docs/performance.md, which is missing (run bench/generate_results.py)"]
+    source = set(generated.read_text(encoding="utf-8").splitlines())
+    rows = [line for line in section.group(1).splitlines() if line.startswith("|")]
+    return [f"README.md: performance row not in docs/performance.md (copy the summary again): {row[:80]}"
+            for row in rows if row not in source]
+
+
 def check_links(root: Path, page: Path) -> list[str]:
     problems = []
     text = page.read_text(encoding="utf-8")
@@ -100,7 +115,8 @@ def check_links(root: Path, page: Path) -> list[str]:
 def main() -> int:
     root = Path(sys.argv[1] if len(sys.argv) > 1 else Path(__file__).resolve().parents[2]).resolve()
     readme = root / "README.md"
-    problems = check_examples(root, readme.read_text(encoding="utf-8"))
+    readme_text = readme.read_text(encoding="utf-8")
+    problems = check_examples(root, readme_text) + check_performance_quote(root, readme_text)
     pages = [readme, *sorted((root / "docs").rglob("*.md"))]
     for page in pages:
         problems += check_links(root, page)

@@ -242,7 +242,9 @@ def main() -> int:
         if proc.returncode == 0:
             sections += ["```", proc.stdout.rstrip(), "```", ""]
         else:
-            tail = "\n".join((proc.stderr or proc.stdout).strip().splitlines()[-8:])
+            # The failure's last lines, without this machine's paths (its home folder and the source tree).
+            lines = [line for line in (proc.stderr or proc.stdout).strip().splitlines() if "complete log" not in line]
+            tail = "\n".join(lines[-8:]).replace(str(ROOT), ".").replace(str(Path.home()), "~")
             print(f"generate_results: bench/peer/run failed (exit {proc.returncode}); the file records why:\n{tail}",
                   file=sys.stderr)
             sections += [f"Not measured: `bench/peer/run` exited with code {proc.returncode}. Its last lines:", "",

@@ -59,7 +59,7 @@ namespace policy {
 /// U+FFFD) for the tokenizer's "reference" and "relaxed" modes.
 ///
 /// Ids are the Hugging Face ids of the vocab, so a model trained on the reference emits the same ids.
-/// @see fast-reference.md §1 (Encode, Decode, fit(), HF tokenizers components) and its quirks list
+/// @see docs/hf-compatibility.md (encode, decode, fit() and the reference's quirks)
 template <class = void>
 class hf_bpe {
  public:

@@ -134,7 +134,7 @@ template <class = void>
 /// @returns  P values, one per position (row-major positions of the chunk, as the codec flattens them)
 /// @throws invalid_input  if the column count differs from `values.size()`, a logit or value is not finite, or
 ///                        the temperature is not a finite positive number
-/// @see papers/continuous-action-heads.txt §3.2.3 (Logit-Weighted Expectation head)
+/// @see the continuous action heads paper, §3.2.3 (Logit-Weighted Expectation head)
 template <class = void>
 [[nodiscard]] inline std::vector<double> logit_expectation(const Eigen::Ref<const matrix_f>& logits,
                                                            std::span<const double> values, double temperature = 1.0) {

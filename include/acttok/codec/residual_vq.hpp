@@ -110,7 +110,7 @@ namespace policy {
 /// MiniVLA); `id_convention::per_layer` emits l·K + c, so each layer has its own K ids (VQ-VLA). The raw id r is
 /// then mapped with `mapping::offset` (offset + r) or `mapping::from_end` (V − 1 − r: MiniVLA's
 /// `tokenizer_len − 1 − code`, VQ-VLA's `vocab − 1 − (code + 256·q)`).
-/// @see reference/fast-reference.md §3 (MiniVLA VQ, VQ-VLA); DESIGN.md (VQ search as one matrix product)
+/// @see MiniVLA's VQ action chunking, VQ-VLA; docs/paradigms/vq.md (the search as one matrix product)
 template <class = void>
 class residual_vq {
  public:

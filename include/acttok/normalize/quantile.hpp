@@ -16,7 +16,7 @@ namespace policy {
 /// of the dataset) to [-1, 1]: x' = 2 (x − q_lo) / (q_hi − q_lo) − 1. Values beyond the quantiles go beyond ±1
 /// unless `clip` is set (openpi does not clip; lerobot's QUANTILES mode and OpenVLA do; clipping is not invertible).
 /// A constant dimension (q_hi == q_lo) is shifted only: x' = x − q_lo, so it maps to 0 and stays invertible.
-/// @see openpi transforms.py (Normalize with quantiles); fast-reference.md §1 "openpi wrapper"
+/// @see openpi transforms.py (Normalize with quantiles)
 template <class = void>
 class quantile_normalizer {
  public:

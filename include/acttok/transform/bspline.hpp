@@ -51,7 +51,7 @@ namespace policy {
 /// another sampling rate. rows_for(H) = n for every H; natural_length is 0 (the chunker fixes the length).
 /// BEAST composes this with `uniform_bins` (plain convention, range fitted on the control points) and the
 /// `direct` codec, giving a fixed n·D tokens per chunk, ordered basis-major as in the paper.
-/// @see reference/fast-reference.md §4 (BEAST, OmniSAT)
+/// @see BEAST (Zhou et al. 2025), OmniSAT
 template <class = void>
 class bspline {
  public:

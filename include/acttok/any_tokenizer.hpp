@@ -100,6 +100,7 @@ class any_tokenizer {
   [[nodiscard]] std::vector<matrix_d> chunk(const matrix_d& episode) const { return self_->chunk(episode); }
   [[nodiscard]] any_code encode(const matrix_d& chunk) const { return self_->encode(chunk); }
   /// Encodes many chunks on `threads` workers (0: all); results in input order.
+  /// @throws invalid_input for the first chunk (by position) the tokenizer refuses, naming its index
   [[nodiscard]] std::vector<any_code> encode_batch(std::span<const matrix_d> chunks, unsigned threads = 0) const {
     return self_->encode_batch(chunks, threads);
   }
@@ -196,10 +197,17 @@ class any_tokenizer {
     std::vector<matrix_d> chunk(const matrix_d& e) const override { return tok.chunk(e); }
     any_code encode(const matrix_d& c) const override { return tok.encode(c); }
     std::vector<any_code> encode_batch(std::span<const matrix_d> chunks, unsigned threads) const override {
-      auto codes = tok.encode_batch(chunks, threads);
-      std::vector<any_code> out;
-      out.reserve(codes.size());
-      for (auto& c : codes) out.emplace_back(std::move(c));
+      std::vector<any_code> out(chunks.size());
+      std::vector<std::string> errors(chunks.size());
+      detail::parallel_for(chunks.size(), threads, [&](std::size_t i) {
+        try {
+          out[i] = tok.encode(chunks[i]);
+        } catch (const invalid_input& e) {
+          errors[i] = e.what();
+        }
+      });
+      for (std::size_t i = 0; i < errors.size(); ++i)  // the first refused chunk, by position
+        if (!errors[i].empty()) detail::raise<invalid_input>("any_tokenizer::encode_batch: chunk ", i, ": ", errors[i]);
       return out;
     }
     index out_of_range_symbols(const matrix_d& chunk) const override { return tok.out_of_range_symbols(chunk); }

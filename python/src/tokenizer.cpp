@@ -2,7 +2,6 @@
 // acttok Python binding: acttok.Tokenizer, any_tokenizer behind Python calls. Batch calls release the GIL and run
 // on the library's thread pool; chunks are read in place when their rows are contiguous.
 #include "arrays.hpp"
-#include "registry_shim.hpp"
 
 #include <acttok/any_tokenizer.hpp>
 #include <acttok/core/parallel.hpp>
@@ -164,7 +163,7 @@ std::vector<any_code> encode_views(const any_tokenizer& tok, const std::vector<r
   if (tok.get<fast_hf>() == nullptr) {
     std::vector<matrix_d> chunks(views.size());
     detail::parallel_for(views.size(), threads, [&](std::size_t i) { chunks[i] = views[i].to_matrix(); });
-    return shim::encode_batch(tok, chunks, threads);
+    return tok.encode_batch(chunks, threads);
   }
   std::vector<any_code> out(views.size());
   std::vector<std::optional<std::string>> errors(views.size());
@@ -218,7 +217,7 @@ nb::object decode_codes(const any_tokenizer& tok, std::vector<any_code>&& codes,
   std::vector<matrix_d> out;
   {
     nb::gil_scoped_release nogil;
-    out = shim::decode_batch(tok, codes, opt, threads);
+    out = tok.decode_batch(codes, opt, threads);
   }
   return decoded_batch(std::move(out));
 }
@@ -228,7 +227,7 @@ nb::list try_decode_codes(const any_tokenizer& tok, std::vector<any_code>&& code
   std::vector<result<matrix_d>> results;
   {
     nb::gil_scoped_release nogil;
-    results = shim::try_decode_batch(tok, codes, opt, threads);
+    results = tok.try_decode_batch(codes, opt, threads);
   }
   nb::list list;
   for (auto& r : results) {
@@ -438,7 +437,7 @@ void bind_tokenizer(nb::module_& m) {
         return s.str();
       });
 
-  m.def("paradigms", &shim::names, "The paradigm names acttok.fit and acttok.make accept.");
+  m.def("paradigms", [] { return any_tokenizer::names(); }, "The paradigm names acttok.fit and acttok.make accept.");
   m.def(
       "_make",
       [](const std::string& paradigm, const std::string& options_json) {
@@ -448,7 +447,7 @@ void bind_tokenizer(nb::module_& m) {
         } catch (const nlohmann::json::exception& e) {
           detail::raise<invalid_input>("acttok.make: the options are not JSON: ", e.what());
         }
-        return shim::make(paradigm, options);
+        return any_tokenizer::make(paradigm, options);
       },
       arg("paradigm"), arg("options_json"));
 }

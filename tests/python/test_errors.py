@@ -92,7 +92,7 @@ def test_missing_and_damaged_files(tmp_path):
 def test_unknown_paradigm_and_option(episodes):
     with pytest.raises(acttok.InvalidInput, match=r"unknown paradigm 'fastest', expected one of fast, stable-fast"):
         acttok.fit("fastest", episodes)
-    with pytest.raises(acttok.InvalidInput, match=r"unknown option 'horizn'.*horizon"):
+    with pytest.raises(acttok.InvalidInput, match=r"fast has no option 'horizn'; its options are horizon, stride"):
         acttok.fit("fast", episodes, horizn=5)
 
 
@@ -113,10 +113,10 @@ def test_every_paradigm_takes_its_own_options(episodes):
     bins = acttok.fit("binning", episodes, horizon=2, bins=64)
     assert bins.vocab_size == 64
     assert acttok.fit("fourier-flow", episodes, horizon=8, keep=3).encode(chunks_of(episodes, 8)[0]).shape == (9,)
-    with pytest.raises(acttok.InvalidInput, match=r"unknown option 'layers' for paradigm 'fast', expected one of "
+    with pytest.raises(acttok.InvalidInput, match=r"fast has no option 'layers'; its options are "
                                                   r"horizon, stride, scale, vocab_size, min_frequency"):
         acttok.make("fast", layers=3)
-    with pytest.raises(acttok.InvalidInput, match=r"option codes is 2.5, expected an integer"):
+    with pytest.raises(acttok.InvalidInput, match=r"option 'codes' is 2.5, expected an integer"):
         acttok.make("vq", codes=2.5)
-    with pytest.raises(acttok.InvalidInput, match=r"option min_frequency is -1, expected a non-negative integer"):
+    with pytest.raises(acttok.InvalidInput, match=r"option 'min_frequency' is -1, expected an integer in \[0, 18446744073709551615\]"):
         acttok.make("fast", min_frequency=-1)

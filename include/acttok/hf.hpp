@@ -8,19 +8,19 @@
 #include "acttok/normalize/identity.hpp"
 #include "acttok/quantize/scale_round.hpp"
 #include "acttok/tokenizer.hpp"
-#include "acttok/transform/dct.hpp"
+#include "acttok/transform/scipy_dct.hpp"
 
 #include <filesystem>
 
 namespace acttok {
 
-/// FAST exactly as the reference Python processor (physical-intelligence/fast): DCT in the input's precision,
-/// np.around, the clamp below min_token, chr mapping, byte-level BPE with the GPT-2 pre-split. No normalizer (the
+/// FAST exactly as the reference Python processor (physical-intelligence/fast): SciPy's DCT bit for bit in the input's
+/// precision (scipy_dct2, so ids agree with the reference's even at rounding ties), np.around, the clamp below min_token, chr mapping, byte-level BPE with the GPT-2 pre-split. No normalizer (the
 /// reference expects normalized input; openpi normalizes outside). Encoding never checks an alphabet: like the
 /// reference it clamps below min_token and has no upper clamp (code points the reference would crash on are an
 /// invalid_input).
 /// @see fast-reference.md §1; DESIGN.md "Interoperability with the reference FAST"
-using fast_hf = tokenizer<identity_normalizer, fixed_chunker, dct2, scale_round, hf_bpe>;
+using fast_hf = tokenizer<identity_normalizer, fixed_chunker, scipy_dct2, scale_round, hf_bpe>;
 
 struct fast_hf_options {
   index horizon = 10;              ///< T of the training chunks (and the decode horizon written to processor_config)
@@ -34,7 +34,7 @@ struct fast_hf_options {
 [[nodiscard]] inline fast_hf make_fast_hf(const fast_hf_options& o = {}) {
   hf_bpe_options codec;
   codec.vocab_size = o.vocab_size;
-  return fast_hf(identity_normalizer{}, fixed_chunker(o.horizon, o.stride), dct2{},
+  return fast_hf(identity_normalizer{}, fixed_chunker(o.horizon, o.stride), scipy_dct2{},
                  scale_round(o.scale, out_of_range::unchecked), hf_bpe(codec));
 }
 
@@ -45,7 +45,7 @@ struct fast_hf_options {
 [[nodiscard]] inline fast_hf import_hf(const std::filesystem::path& dir, index default_horizon = 10) {
   auto files = hf::read_directory(dir);
   const index horizon = files.config.time_horizon.value_or(default_horizon);
-  fast_hf tok(identity_normalizer{}, fixed_chunker(horizon, 1), dct2{},
+  fast_hf tok(identity_normalizer{}, fixed_chunker(horizon, 1), scipy_dct2{},
               scale_round(files.config.scale, out_of_range::unchecked), std::move(files.codec));
   tok.assume_fitted(files.config.action_dim.value_or(0));
   return tok;

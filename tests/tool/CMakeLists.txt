@@ -134,6 +134,14 @@ set_tests_properties(tool.encode_hf_dir PROPERTIES FIXTURES_REQUIRED tool_hf_dir
 add_test(NAME tool.encode_hf_same
          COMMAND ${CMAKE_COMMAND} -E compare_files ${work}/hf_file_codes.jsonl ${work}/hf_dir_codes.jsonl)
 set_tests_properties(tool.encode_hf_same PROPERTIES FIXTURES_REQUIRED tool_hf_codes)
+# Tie-prone chunks (values on 0.05 grids, constant runs): the Hugging Face directory gives the reference's ids, from
+# SciPy's DCT and the `tokenizers` engine (tests/fixtures/generate_scipy_dct_ties.py), to the last id.
+acttok_tool_test(encode_hf_ties EXIT 0 ARGS encode --tokenizer ${fx}/hf_acttok_small --data ${fx}/hf_ties.csv
+                 --horizon 10 --stride 10 OUTPUT ${work}/hf_ties_codes.jsonl STDOUT "^\\[[0-9]")
+set_tests_properties(tool.encode_hf_ties PROPERTIES FIXTURES_SETUP tool_hf_ties)
+add_test(NAME tool.encode_hf_ties_reference
+         COMMAND ${CMAKE_COMMAND} -E compare_files ${work}/hf_ties_codes.jsonl ${fx}/hf_ties_ids.jsonl)
+set_tests_properties(tool.encode_hf_ties_reference PROPERTIES FIXTURES_REQUIRED tool_hf_ties)
 acttok_tool_test(export_native_fast EXIT 1 ARGS export-hf --tokenizer ${work}/fast.json --out ${work}/never_dir
                  STDERR "is a fast tokenizer; only the Hugging Face compatible FAST")
 set_tests_properties(tool.export_native_fast PROPERTIES FIXTURES_REQUIRED tool_fitted)

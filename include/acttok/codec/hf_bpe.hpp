@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <optional>
 #include <span>
@@ -35,10 +36,18 @@ struct hf_bpe_options {
   bool full_alphabet = true;
 };
 
+/// What encode does with a character whose byte-level chars are not in the vocabulary (a coefficient beyond the
+/// range the tokenizer was fitted on, when that range is narrow).
+enum class hf_unknown_chars {
+  skip,   ///< drop it silently, as the reference (the engine's BPE without an unk token) does; the default
+  error,  ///< invalid_input naming the character, its symbol and its position; chosen by name
+};
+
 /// Tokenizer-level flags of a Hugging Face tokenizer that change encode or decode.
 struct hf_bpe_flags {
   bool ignore_merges = false;                 ///< BPE `ignore_merges`: a piece that is itself in the vocab is one id
   bool clean_up_tokenization_spaces = false;  ///< transformers' decode clean-up (" ." → "." …); fit() sets false
+  hf_unknown_chars unknown_chars = hf_unknown_chars::skip;  ///< acttok's own; not a Hugging Face setting
 };
 
 /// Hugging Face compatible codec: reproduces FAST's `bpe_tokenizer(token_str)["input_ids"]` and `decode` exactly.
@@ -193,14 +202,15 @@ class hf_bpe {
 
   /// Token ids of one chunk's flattened symbols (see the class comment for the exact pipeline).
   /// @throws invalid_input naming the symbol and its index when its offset x − min_token is a surrogate
-  ///         (U+D800..U+DFFF) or beyond U+10FFFF
+  ///         (U+D800..U+DFFF) or beyond U+10FFFF; with flags().unknown_chars == error, also naming the character,
+  ///         its symbol and index when its bytes are not in the vocabulary (the reference drops such characters)
   [[nodiscard]] std::vector<token_id> encode(std::span<const symbol> symbols) const {
     std::vector<token_id> out;
     out.reserve(symbols.size());
     thread_local std::vector<char32_t> text;  // per-thread scratch, reused across chunks
     text.clear();
     to_code_points(symbols, text, "hf_bpe::encode", std::nullopt);
-    encode_code_points(text, out);
+    encode_code_points(text, out, "hf_bpe::encode");
     return out;
   }
 
@@ -212,7 +222,7 @@ class hf_bpe {
         detail::raise<invalid_input>("hf_bpe::encode_text: code point ", std::uint32_t(text[i]), " at index ", i,
                                      " is not a Unicode scalar value");
     std::vector<token_id> out;
-    encode_code_points(text, out);
+    encode_code_points(text, out, "hf_bpe::encode_text");
     return out;
   }
 
@@ -293,7 +303,7 @@ class hf_bpe {
     for (std::size_t i = 0; i < tokens_.size(); ++i) vocab.push_back(present_[i] ? json(tokens_[i]) : json(nullptr));
     json merges = json::array();
     for (const auto& [l, r] : merges_) merges.push_back(json::array({l, r}));
-    return json{{"kind", kind},
+    json j{{"kind", kind},
                 {"min_token", min_token_},
                 {"vocab", std::move(vocab)},
                 {"merges", std::move(merges)},
@@ -304,6 +314,8 @@ class hf_bpe {
                   {"min_frequency", opt_.min_frequency},
                   {"max_token_length", opt_.max_token_length},
                   {"full_alphabet", opt_.full_alphabet}}}};
+    if (flags_.unknown_chars == hf_unknown_chars::error) j["unknown_chars"] = "error";
+    return j;
   }
 
   /// Inverse of to_json. @throws format_error naming the field
@@ -348,11 +360,26 @@ class hf_bpe {
     out.min_token_ = detail::get_field<symbol>(j, where, "min_token");
     out.flags_.ignore_merges = detail::get_field<bool>(j, where, "ignore_merges");
     out.flags_.clean_up_tokenization_spaces = detail::get_field<bool>(j, where, "clean_up_tokenization_spaces");
+    if (j.contains("unknown_chars")) {  // written only when not the default, so older files read as before
+      const auto mode = detail::get_field<std::string>(j, where, "unknown_chars");
+      if (mode == "error") out.flags_.unknown_chars = hf_unknown_chars::error;
+      else if (mode != "skip")
+        detail::raise<format_error>(where, ": field 'unknown_chars' is '", mode, "', expected skip or error");
+    }
     out.rebuild(vocab, merges, "hf_bpe::from_json");
     return out;
   }
 
  private:
+  [[noreturn]] void unknown_char(std::string_view where, char32_t c, std::size_t k, std::uint8_t byte) const {
+    char cp[16];
+    std::snprintf(cp, sizeof cp, "U+%04X", static_cast<unsigned>(c));
+    detail::raise<invalid_input>(where, ": character ", cp, " (symbol ", std::int64_t{c} + min_token_, ") at index ",
+                                 k, " has byte 0x", hex(byte), ", whose byte-level char is not in the vocabulary; the ",
+                                 "reference drops it silently (hf_unknown_chars::skip), so the tokenizer was fitted ",
+                                 "on a narrower range than this chunk's symbols");
+  }
+
   [[nodiscard]] static std::string hex(std::uint8_t b) {
     constexpr char digits[] = "0123456789ABCDEF";
     return std::string{digits[b >> 4], digits[b & 15]};
@@ -385,7 +412,7 @@ class hf_bpe {
     }
   }
 
-  void encode_code_points(std::span<const char32_t> text, std::vector<token_id>& out) const {
+  void encode_code_points(std::span<const char32_t> text, std::vector<token_id>& out, std::string_view where) const {
     // per-thread scratch reused across pieces and chunks (the engine's encode keeps its own)
     thread_local std::vector<token_id> base, merged;
     thread_local std::string piece_string;
@@ -396,7 +423,11 @@ class hf_bpe {
         const int n = hf::utf8_bytes(text[k], bytes);
         for (int b = 0; b < n; ++b) {
           const token_id id = byte_base_[bytes[b]];
-          if (id >= 0) base.push_back(id);  // not in the vocab: skipped, as the engine does without unk
+          if (id >= 0) {
+            base.push_back(id);
+          } else if (flags_.unknown_chars == hf_unknown_chars::error) [[unlikely]] {
+            unknown_char(where, text[k], k, bytes[b]);
+          }  // else not in the vocab: skipped, as the engine does without unk
         }
       }
       if (flags_.ignore_merges) {

@@ -22,7 +22,10 @@
 
 #include "acttok/core/error.hpp"
 #include "acttok/core/types.hpp"
+#include "acttok/io/detail/isolated_read.hpp"
 #include "acttok/io/labeled_dataset.hpp"
+
+#include <chrono>
 
 namespace acttok {
 namespace detail {
@@ -78,22 +81,11 @@ class h5_quiet {
 
 }  // namespace detail
 
-/// Reads the actions of an HDF5 file in the robomimic / LIBERO layout: groups `/data/demo_<k>` each holding a
-/// dataset `actions` of shape [N, D], float32 or float64. Demos are returned sorted by the number k (demo_2 before
-/// demo_10, unlike HDF5's name order); members of `/data` not named `demo_*` are ignored (robomimic keeps only
-/// demos there; masks live in `/mask`).
-/// @param file  the .hdf5/.h5 file; the dataset's name is its stem
-/// @returns     one episode per demo, as double; columns "a0".."a{D-1}"
-/// @throws format_error  naming the file and the dataset path: not an HDF5 file, missing `/data` group or
-///                       `/data/demo_k/actions` dataset, `demo_` with a non-numeric suffix, no demos, rank other
-///                       than 2, empty arrays, a non-float dtype, D differing between demos, NaN/Inf values
-/// @note Needs the HDF5 C library at link time (see the top of this header).
-/// @warning The file format itself is parsed by libhdf5, which is not hardened against hostile files: acttok checks
-///          everything it is handed (layout, rank, dtype, a shape bounded by the file's size, finite values), but a
-///          crafted file can crash inside libhdf5 (fuzzing found a NULL memcpy and a huge metadata allocation in
-///          1.10.8). Read HDF5 only from trusted sources; convert untrusted data to .npz or .csv.
-/// @see robomimic "Dataset Structure" (robomimic.github.io/docs/datasets/overview.html)
-[[nodiscard]] inline labeled_dataset read_hdf5(const std::filesystem::path& file) {
+/// read_hdf5 without the child process: libhdf5 parses the file inside the calling process.
+/// Same contract as read_hdf5, except that a damaged or crafted file can crash the caller inside libhdf5 (fuzzing
+/// found a NULL memcpy and a huge metadata allocation in Debian's 1.10.8). Only for trusted files, where the fork
+/// costs too much or is not available.
+[[nodiscard]] inline labeled_dataset read_hdf5_in_process(const std::filesystem::path& file) {
   constexpr std::string_view where = "acttok::read_hdf5";
   const std::string fname = file.string();
   std::error_code ec;
@@ -202,6 +194,41 @@ class h5_quiet {
   }
   out.columns = detail::default_columns(dims);
   return out;
+}
+
+/// How read_hdf5 contains the HDF5 library.
+struct hdf5_read_options {
+  /// child_process: parse in a forked child, so a crash inside libhdf5 becomes a format_error (POSIX; elsewhere
+  /// read_hdf5 reads in process). in_process: read_hdf5_in_process, for trusted files.
+  enum class isolation { child_process, in_process } mode = isolation::child_process;
+  /// The child is killed and the read refused after this long (a damaged file can make libhdf5 loop).
+  std::chrono::milliseconds timeout = std::chrono::minutes(10);
+};
+
+/// Reads the actions of an HDF5 file in the robomimic / LIBERO layout: groups `/data/demo_<k>` each holding a
+/// dataset `actions` of shape [N, D], float32 or float64. Demos are returned sorted by the number k (demo_2 before
+/// demo_10, unlike HDF5's name order); members of `/data` not named `demo_*` are ignored (robomimic keeps only
+/// demos there; masks live in `/mask`).
+/// @param file  the .hdf5/.h5 file; the dataset's name is its stem
+/// @returns     one episode per demo, as double; columns "a0".."a{D-1}"
+/// @throws format_error  naming the file and the dataset path: not an HDF5 file, missing `/data` group or
+///                       `/data/demo_k/actions` dataset, `demo_` with a non-numeric suffix, no demos, rank other
+///                       than 2, empty arrays, a non-float dtype, D differing between demos, NaN/Inf values
+/// @note Needs the HDF5 C library at link time (see the top of this header).
+/// @throws format_error  also when libhdf5 crashes on the file (the message names the file and the signal) or does
+///                       not finish within options.timeout
+/// The file format itself is parsed by libhdf5, which is not hardened against hostile files (fuzzing found a NULL
+/// memcpy and a huge metadata allocation in Debian's 1.10.8). So by default the file is parsed in a forked child
+/// that sends the arrays back over a pipe: a crash there kills only the child. acttok checks everything it is
+/// handed (layout, rank, dtype, a shape bounded by the file's size, finite values) in the child as well.
+/// @see robomimic "Dataset Structure" (robomimic.github.io/docs/datasets/overview.html)
+[[nodiscard]] inline labeled_dataset read_hdf5(const std::filesystem::path& file, const hdf5_read_options& options = {}) {
+#ifdef ACTTOK_HAS_FORK
+  if (options.mode == hdf5_read_options::isolation::child_process)
+    return detail::read_in_child("acttok::read_hdf5", file.string(), "HDF5", options.timeout,
+                                 [&file] { return read_hdf5_in_process(file); });
+#endif
+  return read_hdf5_in_process(file);
 }
 
 }  // namespace acttok

@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "acttok/transform/dct.hpp"
+#include "acttok/transform/scipy_dct.hpp"
 
 #include <random>
 
@@ -41,6 +42,16 @@ void BM_DctForward(benchmark::State& state) {
 }
 
 // kBatch chunks stacked as a [kBatch, H, D] array, one call.
+// The same chunk through scipy_dct2 (SciPy's arithmetic, bit for bit; the Hugging Face compatible FAST's DCT).
+template <class S>
+void BM_ScipyDctForward(benchmark::State& state) {
+  const index h = state.range(0), d = state.range(1);
+  const acttok::scipy_dct2 t;
+  const matrix<S> x = random_rows<S>(h, d, 1);
+  for (auto _ : state) benchmark::DoNotOptimize(t.forward(x));
+  set_rates(state, 1, h, d);
+}
+
 template <class S>
 void BM_DctForwardBatch(benchmark::State& state) {
   const index h = state.range(0), d = state.range(1);
@@ -105,6 +116,8 @@ void shapes(benchmark::internal::Benchmark* b) { b->ArgsProduct({{10, 32, 50}, {
 
 BENCHMARK_TEMPLATE(BM_DctForward, float)->Apply(shapes);
 BENCHMARK_TEMPLATE(BM_DctForward, double)->Apply(shapes);
+BENCHMARK_TEMPLATE(BM_ScipyDctForward, float)->Apply(shapes);
+BENCHMARK_TEMPLATE(BM_ScipyDctForward, double)->Apply(shapes);
 BENCHMARK_TEMPLATE(BM_DctForwardBatch, float)->Apply(shapes);
 BENCHMARK_TEMPLATE(BM_DctForwardBatch, double)->Apply(shapes);
 BENCHMARK_TEMPLATE(BM_DctInverse, float)->Apply(shapes);

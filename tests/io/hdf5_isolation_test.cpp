@@ -21,14 +21,20 @@ std::filesystem::path crash_dir() { return std::filesystem::path(ACTTOK_FIXTURE_
 }  // namespace
 
 TEST_CASE("read_hdf5 turns every file that crashes libhdf5 (tests/fuzz/libhdf5_crashes) into a format_error") {
+  // The files were found crashing Debian's libhdf5 1.10.8; another version may refuse them without crashing.
+  unsigned major = 0, minor = 0, release = 0;
+  H5get_libversion(&major, &minor, &release);
+  const bool crashing_version = major == 1 && minor == 10 && release <= 8;
   int files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(crash_dir())) {
     const std::string name = entry.path().string();
     CAPTURE(name);
     ++files;
-    // The message names the file; which check fires (the library's crash or one of acttok's) depends on the file.
-    CHECK_THROWS_WITH_AS((void)acttok::read_hdf5(entry.path()),
-                         doctest::Contains(("acttok::read_hdf5: " + name + ": ").c_str()), acttok::format_error);
+    // In process each crashes libhdf5 1.10.8; isolated, the crash is the child's, named with its signal.
+    const std::string expected = "acttok::read_hdf5: " + name + ": " +
+                                 (crashing_version ? "the HDF5 library crashed reading the file (signal " : "");
+    CHECK_THROWS_WITH_AS((void)acttok::read_hdf5(entry.path()), doctest::Contains(expected.c_str()),
+                         acttok::format_error);
   }
   CHECK(files >= 1);
 }

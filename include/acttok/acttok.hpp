@@ -54,4 +54,5 @@
 #include "acttok/transform/bspline.hpp"
 #include "acttok/transform/concepts.hpp"
 #include "acttok/transform/dct.hpp"
+#include "acttok/transform/scipy_dct.hpp"
 #include "acttok/transform/identity.hpp"

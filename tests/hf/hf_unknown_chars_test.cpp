@@ -32,7 +32,7 @@ TEST_CASE("hf_bpe: unknown characters are dropped by default and refused by name
   // A multi-byte character: its first byte already is unknown.
   const std::vector<symbol> wide{-3, 0x4E2D - 100};  // U+4E2D
   CHECK_THROWS_WITH_AS((void)codec(hf_unknown_chars::error).encode(wide),
-                       doctest::Contains("character U+4E2D (symbol 19917) at index 1 has byte 0xE4"), invalid_input);
+                       doctest::Contains("character U+4E2D (symbol 19913) at index 1 has byte 0xE4"), invalid_input);
 }
 
 TEST_CASE("hf_bpe: the unknown_chars option is saved only when it is not the default, and read back") {

@@ -76,8 +76,10 @@ struct scipy_dct2_plan {
 /// of the Hugging Face compatible FAST (`fast_hf`); the native `fast` keeps `dct2`, which is faster and agrees with
 /// this to a few ulps. Exact for every length SciPy transforms with FFTPACK (`exact_length(n)`: every n up to 190, and
 /// past that every n without a large prime factor; from 191 on, SciPy sends some lengths with a large prime factor
-/// through Bluestein's algorithm, and there the results may differ in the last bits). Also exact only if the compiler does not fuse multiply-adds across the
-/// translation unit (-ffp-contract=off is forced here for GCC and Clang; -ffast-math breaks it).
+/// through Bluestein's algorithm, and there the results may differ in the last bits). Verified with GCC 12 and
+/// Clang 14 for the baseline x86-64 target (SSE2). With GCC and FMA code generation (-march=x86-64-v3, -march=native
+/// on FMA machines) some float64 coefficients differ in the last bit even though contraction is turned off here
+/// (-mno-fma restores exactness); build the compatible path without FMA. -ffast-math breaks it.
 /// `inverse` is dct2's (the orthonormal inverse and rendering at any length): decoding is not bit-identical to SciPy's
 /// idct, which only matters to callers comparing decoded actions in the last bits.
 /// Saved files describe it like dct2's full transform (kind "dct2"): the transform is the same, the paradigm picks the

@@ -15,8 +15,9 @@
 namespace acttok {
 
 /// FAST exactly as the reference Python processor (physical-intelligence/fast): SciPy's DCT bit for bit in the input's
-/// precision (scipy_dct2, so ids agree with the reference's even at rounding ties), np.around, the clamp below min_token, chr mapping, byte-level BPE with the GPT-2 pre-split. No normalizer (the
-/// reference expects normalized input; openpi normalizes outside). Encoding never checks an alphabet: like the
+/// precision (scipy_dct2, so ids agree with the reference's even at rounding ties), np.around, the clamp below
+/// min_token, chr mapping, byte-level BPE with the GPT-2 pre-split. No normalizer (the reference expects normalized
+/// input; openpi normalizes outside). Encoding never checks an alphabet: like the
 /// reference it clamps below min_token and has no upper clamp (code points the reference would crash on are an
 /// invalid_input).
 /// @see fast-reference.md §1; DESIGN.md "Interoperability with the reference FAST"

@@ -45,6 +45,6 @@ TEST_CASE("hf_bpe: the unknown_chars option is saved only when it is not the def
   CHECK(hf_bpe::from_json(quiet).flags().unknown_chars == hf_unknown_chars::skip);
   auto bad = j;
   bad["unknown_chars"] = "loud";
-  CHECK_THROWS_WITH_AS((void)hf_bpe::from_json(bad), doctest::Contains("field 'unknown_chars' is 'loud', expected skip or error"),
-                       format_error);
+  CHECK_THROWS_WITH_AS((void)hf_bpe::from_json(bad),
+                       doctest::Contains("field 'unknown_chars' is 'loud', expected skip or error"), format_error);
 }

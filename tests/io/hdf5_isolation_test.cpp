@@ -16,7 +16,9 @@ using acttok::test::fixture;
 
 namespace {
 
-std::filesystem::path crash_dir() { return std::filesystem::path(ACTTOK_FIXTURE_DIR) / ".." / "fuzz" / "libhdf5_crashes"; }
+std::filesystem::path crash_dir() {
+  return std::filesystem::path(ACTTOK_FIXTURE_DIR) / ".." / "fuzz" / "libhdf5_crashes";
+}
 
 }  // namespace
 

@@ -222,7 +222,8 @@ struct hdf5_read_options {
 /// that sends the arrays back over a pipe: a crash there kills only the child. acttok checks everything it is
 /// handed (layout, rank, dtype, a shape bounded by the file's size, finite values) in the child as well.
 /// @see robomimic "Dataset Structure" (robomimic.github.io/docs/datasets/overview.html)
-[[nodiscard]] inline labeled_dataset read_hdf5(const std::filesystem::path& file, const hdf5_read_options& options = {}) {
+[[nodiscard]] inline labeled_dataset read_hdf5(const std::filesystem::path& file,
+                                               const hdf5_read_options& options = {}) {
 #ifdef ACTTOK_HAS_FORK
   if (options.mode == hdf5_read_options::isolation::child_process)
     return detail::read_in_child("acttok::read_hdf5", file.string(), "HDF5", options.timeout,

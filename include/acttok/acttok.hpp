@@ -57,4 +57,5 @@
 #include "acttok/transform/bspline.hpp"
 #include "acttok/transform/concepts.hpp"
 #include "acttok/transform/dct.hpp"
+#include "acttok/transform/scipy_dct.hpp"
 #include "acttok/transform/identity.hpp"

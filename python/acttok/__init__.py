@@ -21,10 +21,10 @@ from ._acttok import (  # noqa: F401  (re-exported)
     Tokenizer,
     paradigms,
 )
-from ._acttok import _make
+from ._acttok import _compare, _make, _options
 
 __all__ = ["Tokenizer", "Error", "InvalidInput", "DecodeError", "FormatError", "fit", "make", "load", "paradigms",
-           "metrics", "hf"]
+           "compare", "options", "metrics", "hf"]
 __version__ = "0.1.0"
 
 
@@ -42,6 +42,11 @@ def make(paradigm: str, **options) -> Tokenizer:
     return _make(paradigm, _json.dumps(options, default=_json_value))
 
 
+def options(paradigm: str) -> dict:
+    """The options `make` and `fit` take for `paradigm`, with their default values."""
+    return _json.loads(_options(paradigm))
+
+
 def fit(paradigm: str, episodes, *, threads: int = 0, **options) -> Tokenizer:
     """Fits a tokenizer of `paradigm` on `episodes`, a list of (N_i, D) arrays (float32 or float64) or one
     (B, H, D) array; `threads` = 0 uses every core."""
@@ -53,6 +58,15 @@ def fit(paradigm: str, episodes, *, threads: int = 0, **options) -> Tokenizer:
 def load(path) -> Tokenizer:
     """Reads an acttok tokenizer file, or a Hugging Face FAST directory (tokenizer.json + processor_config.json)."""
     return Tokenizer.load(_os.fspath(path))
+
+
+def compare(episodes, *, paradigms=None, name: str = "episodes", **settings) -> dict:
+    """Fits every paradigm (or those named) on the same training episodes and measures each on the same held-out
+    chunks: the dictionary `acttok compare --json` writes. Settings: horizon, stride (None: automatic), holdout,
+    vocab_size, scale, saturate, threads, timing_threads, min_time."""
+    if paradigms is not None:
+        settings["paradigms"] = list(paradigms)
+    return _json.loads(_compare(episodes, _json.dumps(settings, default=_json_value), name))
 
 
 def _to_json(self) -> dict:

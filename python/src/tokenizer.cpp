@@ -4,6 +4,8 @@
 #include "arrays.hpp"
 
 #include <acttok/any_tokenizer.hpp>
+#include <acttok/compare/engine.hpp>
+#include <acttok/io/labeled_dataset.hpp>
 #include <acttok/core/parallel.hpp>
 #include <acttok/hf.hpp>
 
@@ -281,6 +283,43 @@ any_tokenizer from_json_text(const std::string& text) {
   return any_tokenizer::load(path);
 }
 
+/// acttok.compare's keyword arguments: the fields of comparison_settings by name.
+comparison_settings comparison_settings_of(const nlohmann::json& j) {
+  comparison_settings s;
+  constexpr const char* where = "acttok.compare";
+  for (const auto& [key, value] : j.items()) {
+    if (key == "paradigms") {
+      if (!value.is_array()) detail::raise<invalid_input>(where, ": paradigms must be a list of names");
+      for (const auto& n : value) {
+        if (!n.is_string()) detail::raise<invalid_input>(where, ": paradigm ", n.dump(), " is not a name");
+        s.paradigms.push_back(n.get<std::string>());
+      }
+    } else if (key == "horizon") {
+      detail::read_option(value, s.horizon, where, key);
+    } else if (key == "stride") {
+      detail::read_option(value, s.stride, where, key);
+    } else if (key == "holdout") {
+      detail::read_option(value, s.holdout, where, key);
+    } else if (key == "vocab_size") {
+      detail::read_option(value, s.vocab_size, where, key);
+    } else if (key == "scale") {
+      detail::read_option(value, s.scale, where, key);
+    } else if (key == "saturate") {
+      detail::read_option(value, s.saturate, where, key);
+    } else if (key == "threads") {
+      detail::read_option(value, s.threads, where, key);
+    } else if (key == "timing_threads") {
+      detail::read_option(value, s.timing_threads, where, key);
+    } else if (key == "min_time") {
+      detail::read_option(value, s.min_time, where, key);
+    } else {
+      detail::raise<invalid_input>(where, ": unknown setting '", key, "', expected paradigms, horizon, stride, "
+                                   "holdout, vocab_size, scale, saturate, threads, timing_threads or min_time");
+    }
+  }
+  return s;
+}
+
 void fit_tokenizer(any_tokenizer& tok, nb::handle episodes, unsigned threads) {
   auto data = matrices_of_list(episodes, "Tokenizer.fit");
   nb::gil_scoped_release nogil;
@@ -439,6 +478,9 @@ void bind_tokenizer(nb::module_& m) {
 
   m.def("paradigms", [] { return any_tokenizer::names(); }, "The paradigm names acttok.fit and acttok.make accept.");
   m.def(
+      "_options", [](const std::string& paradigm) { return any_tokenizer::paradigm(paradigm).defaults.dump(); },
+      arg("paradigm"));
+  m.def(
       "_make",
       [](const std::string& paradigm, const std::string& options_json) {
         nlohmann::json options;
@@ -450,6 +492,19 @@ void bind_tokenizer(nb::module_& m) {
         return any_tokenizer::make(paradigm, options);
       },
       arg("paradigm"), arg("options_json"));
+  m.def(
+      "_compare",
+      [](nb::handle episodes, const std::string& settings_json, const std::string& name) {
+        labeled_dataset data;
+        data.name = name;
+        data.episodes = matrices_of_list(episodes, "acttok.compare");
+        if (data.episodes.empty()) detail::raise<invalid_input>("acttok.compare: no episodes");
+        for (index d = 0; d < data.episodes.front().cols(); ++d) data.columns.push_back("a" + std::to_string(d));
+        const auto settings = comparison_settings_of(nlohmann::json::parse(settings_json));
+        nb::gil_scoped_release nogil;
+        return to_json(compare(data, settings, name)).dump();
+      },
+      arg("episodes"), arg("settings_json"), arg("name"));
 }
 
 }  // namespace acttok::python

@@ -219,9 +219,15 @@ TEST_CASE("edge: horizon longer than every episode (the tail repeats the last ac
   for (auto& tok : paradigms(20)) {
     CAPTURE(tok.name());
     if (!round_trip(tok, data)) continue;
+    const auto windows = tok.windows(data[0]);
     const auto chunks = tok.chunk(data[0]);
-    REQUIRE(chunks.size() == 1);
-    CHECK(chunks[0].row(19) == data[0].row(11));
+    REQUIRE(chunks.size() == windows.size());
+    // Fixed chunks of 20 steps: the whole episode in one. Stable-FAST's may be shorter; in every chunk, the rows past
+    // the episode's 12 steps repeat its last action.
+    if (windows.front().length == 20) CHECK(chunks.size() == 1);
+    for (std::size_t i = 0; i < chunks.size(); ++i)
+      for (acttok::index t = 0; t < chunks[i].rows(); ++t)
+        if (windows[i].start + t >= 12) CHECK(chunks[i].row(t) == data[0].row(11));
   }
 }
 

@@ -3,40 +3,12 @@
 // registry is fuzzed without a target of its own.
 // Input: a paradigm byte (its index in any_tokenizer::names(), modulo their count), one decode-options byte, then
 // token ids in the fuzz_support token format (discrete paradigms) or 8-byte reals (continuous ones).
-#include "fuzz_support.hpp"
-
-#include "acttok/any_tokenizer.hpp"
-
-#include <memory>
-#include <mutex>
-
-namespace {
-
-using namespace acttok;
-
-/// The registered paradigms, each fitted once on the fuzz training data with small settings.
-const any_tokenizer& fitted(std::size_t i) {
-  static const std::vector<std::string> names = any_tokenizer::names();
-  static std::vector<std::unique_ptr<any_tokenizer>> cache(names.size());
-  static std::mutex mutex;
-  const std::scoped_lock lock(mutex);
-  auto& slot = cache[i % names.size()];
-  if (!slot) {
-    const json small = {{"horizon", 8},  {"stride", 2},      {"vocab_size", 160}, {"layers", 3},
-                        {"codes", 16},   {"iterations", 8},  {"bins", 64}};
-    auto tok = any_tokenizer::make_with(names[i % names.size()], small);
-    tok.fit(fuzz::training_data(), {.threads = 1});
-    slot = std::make_unique<any_tokenizer>(std::move(tok));
-  }
-  return *slot;
-}
-
-}  // namespace
+#include "fuzz_registry.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace acttok::fuzz;
   byte_reader in(data, size);
-  const acttok::any_tokenizer& tok = fitted(in.u8());
+  const acttok::any_tokenizer& tok = registered_paradigm(in.u8());
   const acttok::decode_options opt = read_options(in);
   acttok::any_code code;
   if (tok.is_discrete()) {

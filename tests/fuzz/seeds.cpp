@@ -7,6 +7,7 @@
 
 #include "acttok/codec/hf/files.hpp"
 #include "acttok/io/csv.hpp"
+#include "fuzz_registry.hpp"
 #include "fuzz_support.hpp"
 
 namespace {
@@ -155,7 +156,24 @@ int main(int argc, char** argv) {
   file_seeds(files, fitted_fourier_flow());
   hf_seeds(hfl, fitted_fast_hf().codec());
   csv_seeds(csv);
-  for (const auto* s : {&bpe, &hf, &vqs, &bins, &ff, &lg, &files, &hfl, &csv})
+  // fuzz_paradigm_decode: the paradigm byte, then a strict-mode code of each registered paradigm.
+  seed_dir registry(root, "fuzz_paradigm_decode");
+  for (std::size_t i = 0; i < registered_paradigm_count(); ++i) {
+    const any_tokenizer& tok = registered_paradigm(i);
+    const matrix_d chunk = training_data()[1].topRows(tok.max_length());
+    std::string code;
+    std::visit(
+        [&](const auto& v) {
+          if constexpr (std::is_same_v<typename std::decay_t<decltype(v)>::value_type, token_id>) {
+            write_tokens(code, v);
+          } else {
+            for (const double x : v) code.append(reinterpret_cast<const char*>(&x), sizeof x);
+          }
+        },
+        tok.encode(chunk));
+    registry.add(std::string(1, static_cast<char>(i)) + with_options(options_byte(decode_mode::strict), code));
+  }
+  for (const auto* s : {&bpe, &hf, &vqs, &bins, &ff, &lg, &files, &hfl, &csv, &registry})
     if (s->count() == 0) return 1;
   std::cout << "acttok_fuzz_seeds: wrote seeds under " << root.string() << "\n";
   return 0;

@@ -13,7 +13,7 @@ import acttok
 from conftest import chunks_of, smooth_episodes
 
 HORIZON = 8
-PARADIGMS = ["fast", "stable-fast", "vq", "binning", "fourier-flow", "bspline", "fast-hf"]
+PARADIGMS = acttok.paradigms()  # the registry: a paradigm added there is covered here
 
 
 def write_csv(path, episodes):
@@ -50,7 +50,7 @@ def test_fit_encode_decode_equal_the_cpp_tool(tool, data, paradigm):
     run(tool, "fit", "--paradigm", paradigm, "--data", str(folder / "train.csv"), "--out", str(cpp_file),
         "--horizon", str(HORIZON), "--stride", "1", "--vocab-size", "300", "--threads", "2")
     options = {"horizon": HORIZON, "stride": 1}
-    if paradigm in ("fast", "stable-fast", "fast-hf"):
+    if "vocab_size" in acttok.options(paradigm):
         options["vocab_size"] = 300
     ours = acttok.fit(paradigm, train, threads=2, **options)
     assert ours.to_json() == json.loads(cpp_file.read_text(encoding="utf-8"))

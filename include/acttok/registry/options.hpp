@@ -107,7 +107,9 @@ struct paradigm_option_set {
     if (j.is_null()) return o;
     if (!j.is_object())
       detail::raise<invalid_input>(where, ": the options of ", P::name, " must be a JSON object, found ", j.type_name());
-    for (const auto& [key, value] : j.items()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      const std::string& key = it.key();  // not a structured binding: lambdas below capture it (clang 14)
+      const json& value = it.value();
       bool found = false;
       P::fields(o, [&](std::string_view name, auto& member, std::string_view) {
         if (!found && name == key) {

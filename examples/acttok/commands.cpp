@@ -2,6 +2,7 @@
 // acttok tool: `fit`, `encode`, `decode` and `stats`.
 #include "commands.hpp"
 
+#include "checks.hpp"
 #include "common.hpp"
 
 #include <acttok/chunk/fixed.hpp>
@@ -29,6 +30,9 @@
 
 namespace acttok::tool {
 namespace {
+
+// The longest chunk the options accept: acttok's default limit (a tokenizer file cannot hold a longer one).
+constexpr index chunk_rows = limits{}.chunk_length;
 
 // ---- fit ------------------------------------------------------------------------------------------------------
 
@@ -136,7 +140,8 @@ void run_decode(const decode_cli& o) {
   std::string line;
   std::size_t line_number = 0, chunk = 0;
   std::array<char, 40> buf{};
-  while (std::getline(std::cin, line)) {
+  const limits lim;
+  while (read_bounded_line(std::cin, line, lim.line_bytes, line_number + 1, "decode: stdin")) {
     ++line_number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.find_first_not_of(" \t") == std::string::npos) continue;  // blank lines separate nothing
@@ -312,16 +317,16 @@ void add_fit_command(CLI::App& app) {
   cmd->add_option("--synthetic", o->synth.preset, "Built-in dataset preset when there is no --data: 7d or 14d")
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Where to save the fitted tokenizer (JSON)")->required();
-  cmd->add_option("--horizon", o->horizon, "Chunk length H")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--horizon", o->horizon, "Chunk length H")->capture_default_str()->check(positive_up_to(chunk_rows));
   cmd->add_option("--stride", o->stride, "Training windows start every S steps")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(chunk_rows));
   cmd->add_option("--vocab-size", o->vocab_size, "BPE vocabulary (fast, stable-fast)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(limits{}.vocab_size));
   cmd->add_option("--scale", o->scale, "DCT coefficient scale gamma (fast, stable-fast)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_real());
   cmd->add_option("--threads", o->threads, "Threads (0: all cores)")->capture_default_str();
   cmd->callback([o] { run_fit(*o); });
 }
@@ -333,8 +338,10 @@ void add_encode_command(CLI::App& app) {
   cmd->add_option("--tokenizer", o->tokenizer, "An acttok tokenizer file or a Hugging Face FAST directory")
       ->required();
   cmd->add_option("--data", o->data, "Dataset file (.csv, .npy, .npz, .h5/.hdf5), used as given")->required();
-  cmd->add_option("--horizon", o->horizon, "Chunk length H (default: the tokenizer's)")->check(CLI::PositiveNumber);
-  cmd->add_option("--stride", o->stride, "Chunks start every S steps (default: H)")->check(CLI::PositiveNumber);
+  cmd->add_option("--horizon", o->horizon, "Chunk length H (default: the tokenizer's)")
+      ->check(positive_up_to(chunk_rows));
+  cmd->add_option("--stride", o->stride, "Chunks start every S steps (default: H)")
+      ->check(positive_up_to(chunk_rows));
   cmd->callback([o] { run_encode(*o); });
 }
 
@@ -348,9 +355,9 @@ void add_decode_command(CLI::App& app) {
   cmd->add_option("--horizon", o->horizon,
                   "Expected chunk length H: a code of another length is an error (default: the length each code "
                   "implies)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(chunk_rows));
   cmd->add_option("--dims", o->dims, "Action dimension, for a tokenizer that accepts any (Hugging Face, action_dim null)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(limits{}.dims));
   cmd->callback([o] { run_decode(*o); });
 }
 

@@ -3,6 +3,7 @@
 #include "common.hpp"
 
 #include <acttok/core/file.hpp>
+#include <acttok/core/serialize.hpp>
 #include <acttok/data/synthetic.hpp>
 #include <acttok/io/reader.hpp>
 
@@ -11,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace acttok::tool {
 
@@ -142,8 +144,8 @@ any_code code_from_json(std::string_view line, std::size_t line_number, bool dis
   const auto where = "decode: stdin line " + std::to_string(line_number);
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(line);
-  } catch (const nlohmann::json::parse_error& e) {
+    j = detail::parse_json<decode_error>(line, where);
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for 1e400
     detail::raise<decode_error>(where, ": not valid JSON (", e.what(), ")");
   }
   if (!j.is_array()) detail::raise<decode_error>(where, ": expected a JSON array of ", discrete ? "token ids" : "reals",
@@ -156,10 +158,12 @@ any_code code_from_json(std::string_view line, std::size_t line_number, bool dis
       // Token ids are integers in int32 range; 3.0 or "3" is a malformed line, not an id.
       if (!v.is_number_integer())
         detail::raise<decode_error>(where, ": element ", i, " is ", v.dump(), ", expected an integer token id");
-      const auto x = v.get<std::int64_t>();
-      if (x < std::numeric_limits<token_id>::min() || x > std::numeric_limits<token_id>::max())
-        detail::raise<decode_error>(where, ": element ", i, " is ", x, ", outside the 32-bit token id range");
-      ids.push_back(static_cast<token_id>(x));
+      // Above INT64_MAX nlohmann holds an unsigned value: read it as one (as int64 it would print as negative).
+      const bool in_range = v.is_number_unsigned() ? std::in_range<token_id>(v.get<std::uint64_t>())
+                                                   : std::in_range<token_id>(v.get<std::int64_t>());
+      if (!in_range)
+        detail::raise<decode_error>(where, ": element ", i, " is ", v.dump(), ", outside the 32-bit token id range");
+      ids.push_back(static_cast<token_id>(v.get<std::int64_t>()));
     }
     return ids;
   }
@@ -171,6 +175,22 @@ any_code code_from_json(std::string_view line, std::size_t line_number, bool dis
     reals.push_back(j[i].get<double>());
   }
   return reals;
+}
+
+bool read_bounded_line(std::istream& in, std::string& line, std::size_t max_bytes, std::size_t line_number,
+                       std::string_view where) {
+  line.clear();
+  std::streambuf* buf = in.rdbuf();
+  bool any = false;
+  for (int c = buf->sbumpc(); c != std::char_traits<char>::eof(); c = buf->sbumpc()) {
+    any = true;
+    if (c == '\n') break;
+    if (line.size() == max_bytes)
+      detail::raise<decode_error>(where, " line ", line_number, ": longer than the limit of ", max_bytes,
+                                  " bytes (acttok::limits::line_bytes)");
+    line.push_back(static_cast<char>(c));
+  }
+  return any;
 }
 
 void write_text_file(const std::string& path, const std::string& text, std::string_view what) {

@@ -8,6 +8,7 @@
 #include <acttok/io/labeled_dataset.hpp>
 
 #include <chrono>
+#include <istream>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -60,6 +61,12 @@ struct synthetic_choice {
 /// Parses one line of `acttok encode` output back into a code of the tokenizer's kind (token ids or reals).
 /// @throws decode_error naming `line_number` and the problem (not JSON, not an array, a non-integer id, ...)
 [[nodiscard]] any_code code_from_json(std::string_view line, std::size_t line_number, bool discrete);
+
+/// Reads one line (without its LF) of at most `max_bytes` from `in`; false at the end of the input.
+/// @throws decode_error "<where> line <n>: longer than the limit of <max_bytes> bytes (acttok::limits::line_bytes)"
+///         as soon as the line passes the limit (a stream without line breaks, such as /dev/zero, is never held whole)
+bool read_bounded_line(std::istream& in, std::string& line, std::size_t max_bytes, std::size_t line_number,
+                       std::string_view where);
 
 /// Seconds on a steady clock since construction.
 class stopwatch {

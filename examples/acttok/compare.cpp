@@ -2,6 +2,7 @@
 // acttok tool: `acttok compare` — fit every paradigm on the same episodes, measure them on the same held-out chunks.
 #include "compare.hpp"
 
+#include "checks.hpp"
 #include "common.hpp"
 
 #include <acttok/any_tokenizer.hpp>
@@ -462,7 +463,7 @@ void add_compare_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--horizon", o->horizon, "Chunk length H for every paradigm (Stable-FAST: its initial length)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(limits{}.chunk_length));
   cmd->add_option("--stride", o->stride,
                   "Training windows start every S steps; auto: 1 up to 10k training steps, sparser above")
       ->capture_default_str();
@@ -473,10 +474,10 @@ void add_compare_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--vocab-size", o->vocab_size, "BPE vocabulary of fast and stable-fast")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(limits{}.vocab_size));
   cmd->add_option("--scale", o->scale, "DCT coefficient scale gamma of fast and stable-fast")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_real());
   cmd->add_flag("--strict-alphabet", o->strict_alphabet,
                "fast, stable-fast, bspline: refuse held-out chunks whose coefficients lie beyond the range fitted on "
                "the training episodes (counted as encode failures) instead of saturating them");
@@ -485,7 +486,7 @@ void add_compare_command(CLI::App& app) {
   cmd->add_option("--threads", o->threads, "Threads for fitting (0: all cores)")->capture_default_str();
   cmd->add_option("--timing-threads", o->timing_threads, "Threads for the timed encode/decode passes")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(1024));
   cmd->add_option("--min-time", o->min_time, "Repeat each timed pass until it took at least this many seconds")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);

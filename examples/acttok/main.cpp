@@ -58,7 +58,10 @@ int main(int argc, char** argv) {
     std::cerr << "acttok: error: " << one_line(e.what()) << "\n";
     return 1;
   } catch (const std::bad_alloc&) {
-    std::cerr << "acttok: error: out of memory\n";
+    // The library names what it was building where it can; name the command's inputs for the rest.
+    std::string command;
+    for (int i = 1; i < argc; ++i) command += std::string(i > 1 ? " " : "") + argv[i];
+    std::cerr << "acttok: error: out of memory running `acttok " << one_line(command) << "`\n";
     return 1;
   } catch (const std::exception& e) {
     std::cerr << "acttok: error: " << one_line(e.what()) << "\n";

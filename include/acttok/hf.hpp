@@ -41,9 +41,17 @@ struct fast_hf_options {
 /// Loads a Hugging Face FAST directory (tokenizer.json + processor_config.json [+ tokenizer_config.json]).
 /// The decode horizon is the config's time_horizon, else `default_horizon`; D is the config's action_dim, else
 /// any (decode then needs decode_options::dims, as the reference needs action_dim).
+/// `lim` bounds the files (size, nesting, ids), the time_horizon (chunk_length) and the action_dim (dims).
 /// @throws format_error naming the file and the field
-[[nodiscard]] inline fast_hf import_hf(const std::filesystem::path& dir, index default_horizon = 10) {
-  auto files = hf::read_directory(dir);
+[[nodiscard]] inline fast_hf import_hf(const std::filesystem::path& dir, index default_horizon = 10,
+                                       const limits& lim = {}) {
+  auto files = hf::read_directory(dir, lim);
+  const std::string where = "import_hf: " + (dir / "processor_config.json").string();
+  if (files.config.time_horizon)
+    detail::check_limit<format_error>(*files.config.time_horizon, lim.chunk_length, where, "field 'time_horizon'",
+                                      "chunk_length");
+  if (files.config.action_dim)
+    detail::check_limit<format_error>(*files.config.action_dim, lim.dims, where, "field 'action_dim'", "dims");
   const index horizon = files.config.time_horizon.value_or(default_horizon);
   fast_hf tok(identity_normalizer{}, fixed_chunker(horizon, 1), dct2{},
               scale_round(files.config.scale, out_of_range::unchecked), std::move(files.codec));

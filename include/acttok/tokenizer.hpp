@@ -8,6 +8,7 @@
 #include "acttok/core/checksum.hpp"
 #include "acttok/core/error.hpp"
 #include "acttok/core/file.hpp"
+#include "acttok/core/limits.hpp"
 #include "acttok/core/parallel.hpp"
 #include "acttok/core/result.hpp"
 #include "acttok/core/serialize.hpp"
@@ -17,6 +18,7 @@
 #include "acttok/quantize/concepts.hpp"
 #include "acttok/transform/concepts.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <optional>
@@ -45,6 +47,8 @@ struct decode_options {
   /// Action dimension D for a tokenizer that accepts any D (an imported Hugging Face FAST with action_dim null).
   std::optional<index> dims;
   decode_mode mode = decode_mode::strict;
+  /// Bounds on the code and the options above (chunk_length, render_length, dims); see acttok::limits.
+  acttok::limits limits{};
 };
 
 /// Options of fit.
@@ -187,10 +191,16 @@ class tokenizer {
 
   // ---- encoding -----------------------------------------------------------------------------------------------
 
-  /// Encodes one raw H×D chunk (any H >= 1) in its own precision.
-  /// @throws invalid_input if not fitted, on wrong D, no rows, non-finite values, or symbols the codec cannot take
-  [[nodiscard]] code encode(const Eigen::Ref<const matrix_f>& chunk) const { return encode_impl<float>(chunk); }
-  [[nodiscard]] code encode(const Eigen::Ref<const matrix_d>& chunk) const { return encode_impl<double>(chunk); }
+  /// Encodes one raw H×D chunk (any H >= 1 up to lim.chunk_length, or the chunker's max_length() if longer; D up
+  /// to lim.dims) in its own precision.
+  /// @throws invalid_input if not fitted, on wrong D, no rows, too many rows or dimensions, non-finite values, or
+  ///         symbols the codec cannot take
+  [[nodiscard]] code encode(const Eigen::Ref<const matrix_f>& chunk, const acttok::limits& lim = {}) const {
+    return encode_impl<float>(chunk, lim);
+  }
+  [[nodiscard]] code encode(const Eigen::Ref<const matrix_d>& chunk, const acttok::limits& lim = {}) const {
+    return encode_impl<double>(chunk, lim);
+  }
 
   /// Encodes many chunks on `threads` workers (0: all); results in input order.
   [[nodiscard]] std::vector<code> encode_batch(std::span<const matrix_d> chunks, unsigned threads = 0) const {
@@ -203,40 +213,22 @@ class tokenizer {
 
   /// Decodes a code into raw actions, or says why it cannot. Never throws on bad code (model output is untrusted);
   /// throws invalid_input only for bad options (e.g. a render length the transform cannot produce).
+  /// Every size is bounded before anything scales with it (see acttok::limits): options beyond decode_options::limits
+  /// throw invalid_input, a code longer than chunk_length × D values or implying more than chunk_length rows fails.
   [[nodiscard]] result<matrix_d> try_decode(std::span<const code_value> input, const decode_options& opt = {}) const {
     if (!fitted_) return fail("tokenizer::decode: the tokenizer is not fitted (call fit or load first)");
+    check_decode_options(opt);
     const index d = opt.dims.value_or(dims_);
     if (d < 1) return fail("tokenizer::decode: the action dimension is unknown; pass decode_options::dims");
-    if (opt.mode == decode_mode::strict) {
-      auto symbols = codec_.try_decode(input);
-      if (!symbols) return failure{symbols.reason()};
-      const auto& s = symbols.value();
-      const auto count = static_cast<index>(s.size());
-      if (count == 0 || count % d != 0)
-        return fail("tokenizer::decode: the code decodes to ", count, " symbols, expected a positive multiple of D = ",
-                    d, " (", input.size(), " code values)");
-      const index rows = count / d;
-      const index natural = transform_.natural_length(rows);
-      // A code whose length does not fix the chunk (truncated DCT, B-splines) must have the fixed row count.
-      const auto expected_horizon = opt.horizon ? opt.horizon : (natural == 0 ? std::optional(default_horizon(opt))
-                                                                               : std::nullopt);
-      if (expected_horizon && rows != transform_.rows_for(*expected_horizon))
-        return fail("tokenizer::decode: the code decodes to ", rows, " coefficient rows (", count,
-                    " symbols), expected ", transform_.rows_for(*expected_horizon), " for horizon ", *expected_horizon);
-      return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d),
-                                   opt.render_length.value_or(natural > 0 ? natural : *expected_horizon));
+    const index max_rows = max_chunk_rows(opt.limits);
+    if (std::cmp_greater(input.size(), max_rows * d))
+      return fail("tokenizer::decode: the code has ", input.size(), " values, more than the limit of ", max_rows * d,
+                  " (acttok::limits::chunk_length ", max_rows, " rows × D = ", d, ")");
+    try {
+      return decode_bounded(input, opt, d, max_rows);
+    } catch (const std::bad_alloc&) {
+      return fail("tokenizer::decode: out of memory decoding a code of ", input.size(), " values (D = ", d, ")");
     }
-    // reference / relaxed: lenient codec decode, then force the expected shape.
-    const index h = default_horizon(opt);
-    const index rows = transform_.rows_for(h);
-    const auto want = static_cast<std::size_t>(rows * d);
-    auto symbols = lenient_decode(input);
-    const index out_length = opt.render_length.value_or(h);
-    if (!symbols || (opt.mode == decode_mode::reference && symbols.value().size() != want))
-      return render(matrix_d::Zero(rows, d), out_length);  // the reference's zeros: any failure → zero coefficients
-    auto s = std::move(symbols).value();
-    s.resize(want, symbol_type{});  // relaxed: truncate or zero-pad the symbols
-    return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d), out_length);
   }
 
   /// try_decode, throwing decode_error with the reason.
@@ -293,8 +285,8 @@ class tokenizer {
   }
 
   /// Rebuilds a tokenizer from to_json(). @throws format_error on another format, version, paradigm, a checksum
-  /// mismatch (a damaged file), or any malformed field (named)
-  [[nodiscard]] static tokenizer from_json(const json& j) {
+  /// mismatch (a damaged file), any malformed field (named), or dims or a chunk length beyond `lim`
+  [[nodiscard]] static tokenizer from_json(const json& j, const acttok::limits& lim = {}) {
     constexpr const char* where = "tokenizer::load";
     const auto format = detail::get_field<std::string>(j, where, "format");
     if (format != "acttok") detail::raise<format_error>(where, ": format is '", format, "', expected 'acttok'");
@@ -316,6 +308,9 @@ class tokenizer {
     t.dims_ = detail::get_field<index>(content, where, "dims");
     t.fitted_ = detail::get_field<bool>(content, where, "fitted");
     if (t.dims_ < 0) detail::raise<format_error>(where, ": field 'dims' is ", t.dims_, ", expected >= 0");
+    detail::check_limit<format_error>(t.dims_, lim.dims, where, "field 'dims'", "dims");
+    detail::check_limit<format_error>(t.chunker_.max_length(), lim.chunk_length, where,
+                                      "the chunker's longest chunk", "chunk_length");
     return t;
   }
 
@@ -324,10 +319,11 @@ class tokenizer {
     detail::write_file_atomically(path, to_json().dump(1) + "\n", "tokenizer::save");
   }
 
-  /// Loads a file written by save(). @throws format_error naming the file and the problem
-  [[nodiscard]] static tokenizer load(const std::filesystem::path& path) {
-    const json j = detail::read_json_file(path, "tokenizer::load");
-    return detail::naming_file(path, "tokenizer::load", [&] { return from_json(j); });
+  /// Loads a file written by save() (at most lim.file_bytes, nested at most lim.json_depth deep).
+  /// @throws format_error naming the file and the problem
+  [[nodiscard]] static tokenizer load(const std::filesystem::path& path, const acttok::limits& lim = {}) {
+    const json j = detail::read_json_file(path, "tokenizer::load", lim);
+    return detail::naming_file(path, "tokenizer::load", [&] { return from_json(j, lim); });
   }
 
  private:
@@ -343,8 +339,12 @@ class tokenizer {
   }
 
   template <Real S>
-  [[nodiscard]] code encode_impl(const Eigen::Ref<const matrix<S>>& chunk) const {
-    check_chunk(chunk, "tokenizer::encode");
+  [[nodiscard]] code encode_impl(const Eigen::Ref<const matrix<S>>& chunk, const acttok::limits& lim) const {
+    constexpr const char* where = "tokenizer::encode";
+    detail::check_limit<invalid_input>(chunk.rows(), max_chunk_rows(lim), where, "the chunk's row count",
+                                       "chunk_length");
+    detail::check_limit<invalid_input>(chunk.cols(), lim.dims, where, "the chunk's dimension count", "dims");
+    check_chunk(chunk, where);
     const auto symbols = quantizer_.quantize(transform_.forward(normalizer_.normalize(chunk)));
     return codec_.encode(std::span<const symbol_type>(symbols.data(), static_cast<std::size_t>(symbols.size())));
   }
@@ -352,6 +352,63 @@ class tokenizer {
   [[nodiscard]] index default_horizon(const decode_options& opt) const {
     return opt.horizon.value_or(chunker_.max_length());
   }
+
+  // The longest chunk decode and encode accept: the limit, or this tokenizer's own longest chunk if longer.
+  [[nodiscard]] index max_chunk_rows(const acttok::limits& lim) const {
+    return std::max<index>(lim.chunk_length, chunker_.max_length());
+  }
+
+  // Options are the caller's, not the model's: out of range is invalid_input, even from try_decode.
+  void check_decode_options(const decode_options& opt) const {
+    constexpr const char* where = "tokenizer::decode";
+    const index max_rows = max_chunk_rows(opt.limits);
+    if (opt.horizon && (*opt.horizon < 1 || *opt.horizon > max_rows))
+      detail::raise<invalid_input>(where, ": horizon is ", *opt.horizon, ", expected in [1, ", max_rows,
+                                   "] (acttok::limits::chunk_length)");
+    if (opt.dims) detail::check_limit<invalid_input>(*opt.dims, opt.limits.dims, where, "dims", "dims");
+    if (opt.render_length)
+      detail::check_limit<invalid_input>(*opt.render_length, opt.limits.render_length, where, "render_length",
+                                         "render_length");
+  }
+
+  // try_decode once the options and the code's length are within the limits.
+  [[nodiscard]] result<matrix_d> decode_bounded(std::span<const code_value> input, const decode_options& opt, index d,
+                                                index max_rows) const {
+    if (opt.mode == decode_mode::strict) {
+      auto symbols = codec_.try_decode(input);
+      if (!symbols) return failure{symbols.reason()};
+      const auto& s = symbols.value();
+      const auto count = static_cast<index>(s.size());
+      if (count == 0 || count % d != 0)
+        return fail("tokenizer::decode: the code decodes to ", count, " symbols, expected a positive multiple of D = ",
+                    d, " (", input.size(), " code values)");
+      const index rows = count / d;
+      if (rows > max_rows)
+        return fail("tokenizer::decode: the code decodes to ", rows, " coefficient rows (", count,
+                    " symbols), more than the limit of ", max_rows, " (acttok::limits::chunk_length)");
+      const index natural = transform_.natural_length(rows);
+      // A code whose length does not fix the chunk (truncated DCT, B-splines) must have the fixed row count.
+      const auto expected_horizon = opt.horizon ? opt.horizon : (natural == 0 ? std::optional(default_horizon(opt))
+                                                                               : std::nullopt);
+      if (expected_horizon && rows != transform_.rows_for(*expected_horizon))
+        return fail("tokenizer::decode: the code decodes to ", rows, " coefficient rows (", count,
+                    " symbols), expected ", transform_.rows_for(*expected_horizon), " for horizon ", *expected_horizon);
+      return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d),
+                                   opt.render_length.value_or(natural > 0 ? natural : *expected_horizon));
+    }
+    // reference / relaxed: lenient codec decode, then force the expected shape.
+    const index h = default_horizon(opt);
+    const index rows = transform_.rows_for(h);
+    const auto want = static_cast<std::size_t>(rows * d);
+    auto symbols = lenient_decode(input);
+    const index out_length = opt.render_length.value_or(h);
+    if (!symbols || (opt.mode == decode_mode::reference && symbols.value().size() != want))
+      return render(matrix_d::Zero(rows, d), out_length);  // the reference's zeros: any failure → zero coefficients
+    auto s = std::move(symbols).value();
+    s.resize(want, symbol_type{});  // relaxed: truncate or zero-pad the symbols
+    return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d), out_length);
+  }
+
 
   [[nodiscard]] result<std::vector<symbol_type>> lenient_decode(std::span<const code_value> input) const {
     if constexpr (requires { codec_.decode_reference(input); }) return codec_.decode_reference(input);

@@ -4,13 +4,16 @@
 
 #include "acttok/core/error.hpp"
 #include "acttok/core/file.hpp"
+#include "acttok/core/limits.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <concepts>
 #include <cstdint>
 #include <filesystem>
+#include <algorithm>
 #include <limits>
+#include <new>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -56,14 +59,54 @@ template <class T>
   }
 }
 
-/// Reads and parses a whole JSON file. @throws format_error naming `where` and the file if it cannot be read or is
-/// not valid JSON (including numbers beyond double's range, which nlohmann reports as out_of_range)
-[[nodiscard]] inline json read_json_file(const std::filesystem::path& path, std::string_view where) {
-  const std::string text = read_file(path, where);
+/// The deepest nesting of arrays and objects in JSON text, found by one scan that skips strings and builds nothing
+/// (`[[1]]` is 2, a scalar 0). For invalid text it is what the brackets say; the parser rejects the text later.
+[[nodiscard]] inline std::size_t json_nesting_depth(std::string_view text) noexcept {
+  std::size_t depth = 0, deepest = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') ++i;  // the escaped character cannot end the string
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+/// Parses untrusted JSON text. Nesting deeper than `max_depth` is refused before any value is built: nlohmann
+/// copies, compares and dumps values recursively, so a 100,000-deep array would overflow the stack.
+/// @throws E "<where>: JSON nesting depth <d> is more than the limit of <max_depth> (acttok::limits::json_depth)";
+///         json::exception (parse_error, out_of_range for numbers beyond double's range) for invalid text, for the
+///         caller to word
+template <class E = format_error>
+[[nodiscard]] json parse_json(std::string_view text, std::string_view where,
+                              std::size_t max_depth = limits{}.json_depth) {
+  if (const std::size_t depth = json_nesting_depth(text); depth > max_depth)
+    raise<E>(where, ": JSON nesting depth ", depth, " is more than the limit of ", max_depth,
+             " (acttok::limits::json_depth)");
+  return json::parse(text.begin(), text.end());
+}
+
+/// Reads and parses a whole JSON file (at most `lim.file_bytes`, nested at most `lim.json_depth` deep).
+/// @throws format_error naming `where` and the file if it cannot be read, is too large or too deep, or is not valid
+///         JSON (including numbers beyond double's range, which nlohmann reports as out_of_range)
+[[nodiscard]] inline json read_json_file(const std::filesystem::path& path, std::string_view where,
+                                         const limits& lim = {}) {
+  const std::string text = read_file(path, where, lim.file_bytes);
+  const std::string subject = concat(where, ": '", path.string(), "'");
   try {
-    return json::parse(text);
+    return parse_json(text, subject, lim.json_depth);
   } catch (const json::exception& e) {
-    raise<format_error>(where, ": '", path.string(), "' is not valid JSON (", e.what(), ")");
+    raise<format_error>(subject, " is not valid JSON (", e.what(), ")");
+  } catch (const std::bad_alloc&) {
+    raise<format_error>(subject, ": out of memory parsing ", text.size(), " bytes of JSON");
   }
 }
 
@@ -76,7 +119,8 @@ template <class F>
   } catch (const format_error& e) {
     raise<format_error>(e.what(), " [file '", path.string(), "']");
   } catch (const json::exception& e) {
-    raise<format_error>(where, ": malformed content (", e.what(), ") [file '", path.string(), "']");
+    raise<format_error>(where, ": malformed content (", e.what(), ") [file '", path.string(), "']");  } catch (const std::bad_alloc&) {
+    raise<format_error>(where, ": out of memory building the content of '", path.string(), "'");
   }
 }
 

@@ -5,6 +5,7 @@
 #include "acttok/codec/hf_bpe.hpp"
 #include "acttok/core/error.hpp"
 #include "acttok/core/file.hpp"
+#include "acttok/core/limits.hpp"
 #include "acttok/core/serialize.hpp"
 #include "acttok/core/types.hpp"
 
@@ -39,9 +40,9 @@ namespace detail {
 
 using ordered_json = nlohmann::ordered_json;
 
-[[nodiscard]] inline json parse(std::string_view text, std::string_view where) {
+[[nodiscard]] inline json parse(std::string_view text, std::string_view where, const limits& lim) {
   try {
-    return json::parse(text.begin(), text.end());
+    return acttok::detail::parse_json(text, where, lim.json_depth);
   } catch (const json::exception& e) {
     acttok::detail::raise<format_error>(where, ": not valid JSON: ", e.what());
   }
@@ -100,10 +101,11 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
 /// ByteLevel, added_tokens empty, truncation and padding null.
 /// @param min_token  the processor's min_token (tokenizer.json does not hold it)
 /// @param clean_up   transformers' clean_up_tokenization_spaces (from tokenizer_config.json)
+/// @param lim        bounds the nesting (json_depth) and the largest id (vocab_size: the codec allocates by it)
 /// @throws format_error naming the field for anything malformed or unsupported
 [[nodiscard]] inline hf_bpe parse_tokenizer_json(std::string_view text, symbol min_token = 0, bool clean_up = false,
-                                                 std::string_view where = "tokenizer.json") {
-  const json root = detail::parse(text, where);
+                                                 std::string_view where = "tokenizer.json", const limits& lim = {}) {
+  const json root = detail::parse(text, where, lim);
   if (!root.is_object()) acttok::detail::raise<format_error>(where, ": expected a JSON object, found ", root.type_name());
   detail::require_null(root, where, "normalizer", "FAST tokenizers have no normalizer");
   detail::require_null(root, where, "truncation", "truncation would cut chunks");
@@ -151,6 +153,9 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
         id.get<std::int64_t>() > std::numeric_limits<token_id>::max())
       acttok::detail::raise<format_error>(mw, ".vocab['", token, "'] is ", id.dump(),
                                           ", expected an id in [0, 2147483647]");
+    if (id.get<std::int64_t>() >= lim.vocab_size)
+      acttok::detail::raise<format_error>(mw, ".vocab['", token, "'] is ", id.dump(), ", more than the largest id ",
+                                          lim.vocab_size - 1, " allowed (acttok::limits::vocab_size)");
     vocab.emplace_back(token, token_id(id.get<std::int64_t>()));
   }
   const json* merges_j = detail::field(*model, "merges");
@@ -181,9 +186,9 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
 
 /// Reads tokenizer.json. @throws format_error (see parse_tokenizer_json) or if the file cannot be read
 [[nodiscard]] inline hf_bpe read_tokenizer_json(const std::filesystem::path& path, symbol min_token = 0,
-                                                bool clean_up = false) {
-  return parse_tokenizer_json(acttok::detail::read_file(path, "read_tokenizer_json"), min_token, clean_up,
-                              path.filename().string());
+                                                bool clean_up = false, const limits& lim = {}) {
+  return parse_tokenizer_json(acttok::detail::read_file(path, "read_tokenizer_json", lim.file_bytes), min_token,
+                              clean_up, path.filename().string(), lim);
 }
 
 /// tokenizer.json text as tokenizers 0.23 saves a ByteLevelBPETokenizer (fields in its order, merges as pairs,
@@ -232,8 +237,9 @@ inline void write_tokenizer_json(const hf_bpe& codec, const std::filesystem::pat
 /// action_dim (null or integer >= 0; 0 means unset), processor_class "UniversalActionProcessor" when present.
 /// @throws format_error naming the field
 [[nodiscard]] inline hf_fast_config parse_processor_config(std::string_view text,
-                                                           std::string_view where = "processor_config.json") {
-  const json j = detail::parse(text, where);
+                                                           std::string_view where = "processor_config.json",
+                                                           const limits& lim = {}) {
+  const json j = detail::parse(text, where, lim);
   if (!j.is_object()) acttok::detail::raise<format_error>(where, ": expected a JSON object, found ", j.type_name());
   hf_fast_config c;
   const json* scale = detail::field(j, "scale");
@@ -263,8 +269,9 @@ inline void write_tokenizer_json(const hf_bpe& codec, const std::filesystem::pat
 }
 
 /// Reads processor_config.json. @throws format_error
-[[nodiscard]] inline hf_fast_config read_processor_config(const std::filesystem::path& path) {
-  return parse_processor_config(acttok::detail::read_file(path, "read_processor_config"), path.filename().string());
+[[nodiscard]] inline hf_fast_config read_processor_config(const std::filesystem::path& path, const limits& lim = {}) {
+  return parse_processor_config(acttok::detail::read_file(path, "read_processor_config", lim.file_bytes),
+                                path.filename().string(), lim);
 }
 
 /// processor_config.json text as the reference's save_pretrained writes it (auto_map names the reference's
@@ -290,8 +297,9 @@ inline void write_processor_config(const hf_fast_config& c, const std::filesyste
 /// recent transformers default to false; a file from an older transformers that relied on its True default must
 /// say so explicitly). @throws format_error naming the field
 [[nodiscard]] inline bool parse_tokenizer_config(std::string_view text,
-                                                 std::string_view where = "tokenizer_config.json") {
-  const json j = detail::parse(text, where);
+                                                 std::string_view where = "tokenizer_config.json",
+                                                 const limits& lim = {}) {
+  const json j = detail::parse(text, where, lim);
   if (!j.is_object()) acttok::detail::raise<format_error>(where, ": expected a JSON object, found ", j.type_name());
   const json* f = detail::field(j, "clean_up_tokenization_spaces");
   if (f == nullptr) return false;
@@ -319,12 +327,14 @@ struct fast_directory {
 
 /// Reads `dir`/tokenizer.json, `dir`/processor_config.json and, if present, `dir`/tokenizer_config.json.
 /// @throws format_error naming the file and field
-[[nodiscard]] inline fast_directory read_directory(const std::filesystem::path& dir) {
-  const auto config = read_processor_config(dir / "processor_config.json");
+[[nodiscard]] inline fast_directory read_directory(const std::filesystem::path& dir, const limits& lim = {}) {
+  const auto config = read_processor_config(dir / "processor_config.json", lim);
   bool clean_up = false;
   if (std::filesystem::exists(dir / "tokenizer_config.json"))
-    clean_up = parse_tokenizer_config(acttok::detail::read_file(dir / "tokenizer_config.json", "read_directory"));
-  return fast_directory{read_tokenizer_json(dir / "tokenizer.json", config.min_token, clean_up), config};
+    clean_up = parse_tokenizer_config(
+        acttok::detail::read_file(dir / "tokenizer_config.json", "read_directory", lim.file_bytes),
+        "tokenizer_config.json", lim);
+  return fast_directory{read_tokenizer_json(dir / "tokenizer.json", config.min_token, clean_up, lim), config};
 }
 
 /// Writes tokenizer.json, processor_config.json and tokenizer_config.json into `dir` (created if needed), each

@@ -3,6 +3,7 @@
 // tokenizer_config.json, and a whole directory of them), then using the codec that loaded.
 // Input: one mode byte, 4 bytes of min_token (mode 0), then the text. Mode 3 splits the text at the first two
 // "\n---\n" separators into tokenizer.json, processor_config.json and tokenizer_config.json (absent when empty).
+// The text is first expanded by expand_nesting (0x01/0x02 + count: deep nesting from a few bytes).
 // Reading may fail only with format_error. A codec that loads must survive: the acttok JSON round trip and the
 // tokenizer.json round trip give the same codec; decoding any id, all ids, and encoding small symbols keep the
 // decode contract (try_decode and decode_reference never throw; encode takes any scalar-value offsets).
@@ -48,17 +49,19 @@ void use(const hf_bpe& c) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   byte_reader in(data, size);
   const unsigned mode = in.u8() % 4;
+  const auto min_token = static_cast<symbol>(mode == 0 ? in.u32() : 0);
+  const std::string expanded = expand_nesting(in.rest());
+  byte_reader text_in(reinterpret_cast<const std::uint8_t*>(expanded.data()), expanded.size());
   try {
     if (mode == 0) {
-      const auto min_token = static_cast<symbol>(in.u32());
       const bool clean = (min_token & 1) != 0;
-      use(hf::parse_tokenizer_json(in.rest(), min_token, clean));
+      use(hf::parse_tokenizer_json(text_in.rest(), min_token, clean));
     } else if (mode == 1) {
-      (void)hf::parse_processor_config(in.rest());
+      (void)hf::parse_processor_config(text_in.rest());
     } else if (mode == 2) {
-      (void)hf::parse_tokenizer_config(in.rest());
+      (void)hf::parse_tokenizer_config(text_in.rest());
     } else {
-      const std::string_view text = in.rest();
+      const std::string_view text = text_in.rest();
       constexpr std::string_view sep = "\n---\n";
       const std::size_t a = std::min(text.find(sep), text.size());
       const std::string_view rest = text.substr(std::min(a + sep.size(), text.size()));

@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -66,14 +67,25 @@ class byte_reader {
 };
 
 /// Token byte format: each id is 2 bytes little-endian (0 … 0xFEFF directly), or the escape 0xFFxx followed by the
-/// 4-byte id (negative and huge ids). Small ids dominate, so random inputs stay near the vocabulary.
+/// 4-byte id (negative and huge ids), or the repeat 0xFFFF followed by a 2-byte count c and a 2-byte id: the id
+/// 64·c times (a few bytes make a code of millions of ids, as a hostile model can). Small ids dominate, so random
+/// inputs stay near the vocabulary.
 inline constexpr std::uint16_t token_escape = 0xFF00;
+inline constexpr std::uint16_t token_repeat = 0xFFFF;
+/// Longest code the targets build (longer than any limit, so a decode that scales with the code length is found).
+inline constexpr std::size_t fuzz_max_code = std::size_t{1} << 22;
+/// The codec-level checks (no limits: the tokenizer bounds the code before its codec) take this many ids at most.
+inline constexpr std::size_t fuzz_max_codec_code = 4096;
 
-inline std::vector<token_id> read_tokens(byte_reader& in, std::size_t max_tokens = 4096) {
+inline std::vector<token_id> read_tokens(byte_reader& in, std::size_t max_tokens = fuzz_max_code) {
   std::vector<token_id> out;
   while (!in.empty() && out.size() < max_tokens) {
     const std::uint16_t v = in.u16();
-    if (v >= token_escape) {
+    if (v == token_repeat) {
+      const std::size_t count = std::size_t{in.u16()} * 64;
+      const auto id = static_cast<token_id>(in.u16());
+      out.insert(out.end(), std::min(count, max_tokens - out.size()), id);
+    } else if (v >= token_escape) {
       out.push_back(static_cast<token_id>(in.u32()));
     } else {
       out.push_back(static_cast<token_id>(v));
@@ -109,7 +121,29 @@ inline decode_options read_options(byte_reader& in) {
   opt.mode = mode == 1 ? decode_mode::reference : mode == 2 ? decode_mode::relaxed : decode_mode::strict;
   if ((flags & 4U) != 0) opt.horizon = in.u8() % 40 + 1;
   if ((flags & 8U) != 0) opt.render_length = in.u8() % 64 + 1;
+  // Hostile options: any 32-bit value (negative, zero, 1e9), which decode must refuse by its limits.
+  if ((flags & 16U) != 0) opt.horizon = static_cast<std::int32_t>(in.u32());
+  if ((flags & 32U) != 0) opt.render_length = static_cast<std::int32_t>(in.u32());
+  if ((flags & 64U) != 0) opt.dims = static_cast<std::int32_t>(in.u32());
   return opt;
+}
+
+/// Structure-aware JSON text: the byte 0x01 followed by a 2-byte count c stands for 64·c '[' and 0x02 for 64·c ']',
+/// so a few bytes of a seed or mutation nest a value a million deep anywhere in a file (as a hostile file can).
+[[nodiscard]] inline std::string expand_nesting(std::string_view text) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if ((c == '\x01' || c == '\x02') && i + 2 < text.size()) {
+      const std::size_t low = static_cast<std::uint8_t>(text[i + 1]), high = static_cast<std::uint8_t>(text[i + 2]);
+      const std::size_t count = 64 * (low | (high << 8));
+      out.append(std::min(count, fuzz_max_code - std::min(out.size(), fuzz_max_code)), c == '\x01' ? '[' : ']');
+      i += 2;
+    } else {
+      out.push_back(c);
+    }
+  }
+  return out;
 }
 
 /// The option byte of read_options for a mode, with no lengths.
@@ -263,7 +297,12 @@ void exercise_decode(const Tok& tok, std::span<const typename Tok::code_value> c
   try {
     attempt.emplace(tok.try_decode(code, opt));
   } catch (const invalid_input& e) {
-    require(opt.render_length.has_value(), who, std::string("try_decode threw on valid options: ") + e.what());
+    // Only options may throw: a render length the transform cannot produce, or a size beyond the limits.
+    const index max_rows = std::max<index>(opt.limits.chunk_length, tok.chunker().max_length());
+    const bool beyond_limits = (opt.horizon && (*opt.horizon < 1 || *opt.horizon > max_rows)) ||
+                               (opt.dims && *opt.dims > opt.limits.dims);
+    require(opt.render_length.has_value() || beyond_limits, who,
+            std::string("try_decode threw on valid options: ") + e.what());
     require_reason(e.what(), who);
     bool same = false;
     try {
@@ -297,7 +336,8 @@ void exercise_decode(const Tok& tok, std::span<const typename Tok::code_value> c
 /// lenient one with the same symbols. (hf_bpe is not exact on purpose: like the reference engine, its encode skips
 /// characters whose bytes never occurred in training, although its vocabulary can decode to them.)
 template <class C>
-void exercise_codec(const C& c, std::span<const token_id> ids, const char* who, bool exact = true) {
+void exercise_codec(const C& c, std::span<const token_id> all_ids, const char* who, bool exact = true) {
+  const auto ids = all_ids.first(std::min(all_ids.size(), fuzz_max_codec_code));
   const auto r = c.try_decode(ids);
   if constexpr (requires { c.decode_reference(ids); }) {
     const auto lenient = c.decode_reference(ids);

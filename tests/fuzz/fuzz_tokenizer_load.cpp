@@ -8,6 +8,7 @@
 //           instead of stopping at the checksum: the checksum detects damage, it is not a defence against a file
 //           written on purpose)
 //   mode 3: as 2, written back to a file and loaded with any_tokenizer::load
+// In every mode the text is first expanded by expand_nesting (0x01/0x02 + count: deep nesting from a few bytes).
 // Loading may fail only with format_error. What loads must re-save to the same JSON and, when its sizes are
 // modest, encode a chunk and decode codes without breaking the decode contract.
 #include "acttok/core/checksum.hpp"
@@ -98,7 +99,8 @@ void any_load(const std::filesystem::path& file) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   byte_reader in(data, size);
   const unsigned mode = in.u8() % 4;
-  const std::string_view text = in.rest();
+  const std::string expanded = expand_nesting(in.rest());
+  const std::string_view text = expanded;
   const std::filesystem::path file = scratch_file("tokenizer.json");
   if (mode <= 1) {
     write_bytes(file, text);
@@ -115,8 +117,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     return 0;
   }
-  json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) return 0;
+  json j;
+  try {
+    j = detail::parse_json(text, "fuzz");  // the depth limit, as every loader parses
+  } catch (const format_error&) {
+    return 0;
+  } catch (const json::exception&) {
+    return 0;
+  }
   if (j.is_object() && j.contains("tokenizer")) j["checksum"] = detail::checksum_text(j["tokenizer"].dump());
   if (mode == 2) {
     typed_from_json<fast>(j, "fast");

@@ -15,7 +15,9 @@ directories, and every saved crasher under tests/fuzz/regressions/<target>/. Nee
 """
 
 import io
+import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -132,6 +134,49 @@ def fixture_seeds(root):
     return csv.count + hf.count
 
 
+def hostile_seeds(root):
+    """Structure-aware seeds for the sizes a hostile input can claim: nesting a quarter of a million deep (through
+    expand_nesting's 0x01/0x02 markers), codes of 100,000 ids (the token repeat escape), negative and huge decode
+    options, and saved files whose dims, horizon or ids say 1e9 or 2^31 - 1."""
+    n = 0
+    deep = b"\x01\xa0\x0f\x02\xa0\x0f"  # 4000 · 64 = 256,000 '[' then as many ']'
+    load = Seeds(root, "fuzz_tokenizer_load")
+    for mode in (b"\x00", b"\x02"):
+        load.add(mode + b'{"format":"acttok","version":1,"checksum":"x","tokenizer":' + deep + b"}")
+    saved = [f for f in sorted(os.listdir(load.dir)) if not f.startswith("py_")]
+    for name in saved[:4]:
+        text = open(os.path.join(load.dir, name), "rb").read()[1:]
+        for field in (b"dims", b"horizon", b"max_length", b"vocab_size"):
+            if b'"' + field + b'"' in text:
+                load.add(b"\x02" + re.sub(b'"' + field + b'": *-?[0-9]+', b'"' + field + b'":1000000000', text, count=1))
+                load.add(b"\x02" + re.sub(b'"' + field + b'": *-?[0-9]+', b'"' + field + b'":-5', text, count=1))
+    n += load.count
+    hf = Seeds(root, "fuzz_hf_load")
+    hf.add(b"\x00\x00\x00\x00\x00" + b'{"model":' + deep + b"}")
+    hf.add(b"\x01" + b'{"scale":10,"vocab_size":1024,"min_token":0,"time_horizon":' + deep + b"}")
+    small = os.path.join(FIXTURES, "hf_acttok_small", "tokenizer.json")
+    if os.path.exists(small):
+        tokenizer = json.load(open(small))
+        first = next(iter(tokenizer["model"]["vocab"]))
+        for big in (2147483647, 50000000):
+            tokenizer["model"]["vocab"][first] = big
+            hf.add(b"\x00\x00\x00\x00\x00" + json.dumps(tokenizer).encode())
+    n += hf.count
+    repeat = b"\xff\xff\x40\x06\x05\x00"  # id 5, 1600 · 64 = 102,400 times
+    options = [b"\x00", b"\x01", b"\x02", b"\x11\xfd\xff\xff\xff", b"\x11\x00\x00\x00\x00",
+               b"\x12\x00\xca\x9a\x3b", b"\x21\x00\xca\x9a\x3b", b"\x40\x00\xca\x9a\x3b"]
+    for target in ("fuzz_bpe_decode", "fuzz_hf_bpe_decode", "fuzz_vq_decode", "fuzz_binning_decode"):
+        out = Seeds(root, target)
+        for o in options:
+            out.add(o + repeat)
+            out.add(o + b"\x05\x00\x06\x00")
+        n += out.count
+    flow = Seeds(root, "fuzz_fourier_flow_decode")
+    for o in options:
+        flow.add(bytes([o[0] | 0x80]) + o[1:] + b"\x90\xff\x40\x06")  # one small value, repeated 102,400 times
+    return n + flow.count
+
+
 def regression_seeds(root):
     n = 0
     if not os.path.isdir(REGRESSIONS):
@@ -158,6 +203,7 @@ def main():
         "numpy": numpy_seeds(root),
         "hdf5": hdf5_seeds(root),
         "fixtures": fixture_seeds(root),
+        "hostile": hostile_seeds(root),
         "regressions": regression_seeds(root),
     }
     print("generate_corpus: " + ", ".join("%s %d" % kv for kv in counts.items()) + " under " + root)

@@ -5,6 +5,7 @@
 #include "acttok/codec/concepts.hpp"
 #include "acttok/codec/detail/bpe_engine.hpp"
 #include "acttok/core/error.hpp"
+#include "acttok/core/limits.hpp"
 #include "acttok/core/result.hpp"
 #include "acttok/core/serialize.hpp"
 #include "acttok/core/types.hpp"
@@ -174,6 +175,8 @@ class bpe {
     }
     symbol_range range{detail::get_field<symbol>(a, "bpe::from_json: alphabet", "lo"),
                        detail::get_field<symbol>(a, "bpe::from_json: alphabet", "hi")};
+    // The alphabet is allocated whole: bound it before the range check against a vocab_size of up to 2^31 - 1.
+    detail::check_limit<format_error>(range.size(), limits{}.vocab_size, where, "the alphabet's size", "vocab_size");
     if (range.empty() || range.size() > opts.vocab_size)
       detail::raise<format_error>(where, ": alphabet [", range.lo, ", ", range.hi, "] has ", range.size(),
                           " symbols; expected between 1 and options.vocab_size = ", opts.vocab_size);

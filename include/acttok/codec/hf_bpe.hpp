@@ -317,6 +317,8 @@ class hf_bpe {
     constexpr std::string_view in_options = "hf_bpe::from_json: options";
     hf_bpe_options opt;
     opt.vocab_size = detail::get_field<std::int64_t>(o, in_options, "vocab_size");
+    if (opt.vocab_size < 1)
+      detail::raise<format_error>(in_options, ": field 'vocab_size' is ", opt.vocab_size, ", expected >= 1");
     opt.min_frequency = detail::get_field<std::uint64_t>(o, in_options, "min_frequency");
     opt.max_token_length = detail::get_field<std::size_t>(o, in_options, "max_token_length");
     opt.full_alphabet = detail::get_field<bool>(o, in_options, "full_alphabet");

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "acttok/core/error.hpp"
+#include "acttok/core/limits.hpp"
 #include "acttok/core/types.hpp"
 #include "acttok/io/labeled_dataset.hpp"
 
@@ -105,10 +106,13 @@ inline char* format_python_repr(double v, char* out) noexcept {
 
 /// Reads a text file line by line through a reusable block buffer, so a large file is never held in memory whole
 /// (on machines where page faults are expensive, touching an extra copy of an 18 MB file costs more than parsing).
-/// Lines are returned without their LF and without a CR before it; a view is valid until the next call.
+/// Lines are returned without their LF and without a CR before it; a view is valid until the next call. A file
+/// larger than lim.file_bytes, or a line longer than lim.line_bytes (a device such as /dev/zero has no line breaks
+/// and no size), is a format_error before it is held in memory.
 class csv_line_reader {
  public:
-  csv_line_reader(const std::filesystem::path& file, std::string_view where) : file_(file.string()), where_(where) {
+  csv_line_reader(const std::filesystem::path& file, std::string_view where, const limits& lim = {})
+      : file_(file.string()), where_(where), max_line_(lim.line_bytes) {
     std::error_code ec;
     const auto status = std::filesystem::status(file, ec);
     if (!std::filesystem::exists(status)) raise<format_error>(where, ": ", file_, ": no such file");
@@ -118,6 +122,9 @@ class csv_line_reader {
     if (!in_) raise<format_error>(where, ": ", file_, ": cannot be opened for reading");
     // One block for small files, 1 MiB blocks for large ones (the buffer grows if a single line is longer).
     const auto size = std::filesystem::file_size(file, ec);
+    if (!ec && std::filesystem::is_regular_file(status) && size > lim.file_bytes)
+      raise<format_error>(where, ": ", file_, ": has ", size, " bytes, more than the limit of ", lim.file_bytes,
+                          " (acttok::limits::file_bytes)");
     buffer_.resize(ec ? std::size_t{1} << 16
                       : std::clamp<std::size_t>(static_cast<std::size_t>(size) + 1, 4096, 1 << 20));
   }
@@ -130,12 +137,14 @@ class csv_line_reader {
         const auto pos = static_cast<std::size_t>(static_cast<const char*>(nl) - base);
         line = std::string_view(base + begin_, pos - begin_);
         begin_ = pos + 1;
+        ++lines_;
         break;
       }
       if (eof_) {
         if (begin_ == end_) return false;
         line = std::string_view(base + begin_, end_ - begin_);  // last line without a final newline
         begin_ = end_;
+        ++lines_;
         break;
       }
       refill();
@@ -155,6 +164,9 @@ class csv_line_reader {
       end_ -= begin_;
       begin_ = 0;
     }
+    if (end_ > max_line_)
+      raise<format_error>(where_, ": ", file_, ":", lines_ + 1, ": the line is longer than the limit of ", max_line_,
+                          " bytes (acttok::limits::line_bytes)");
     if (end_ == buffer_.size()) buffer_.resize(buffer_.size() * 2);
     in_.read(buffer_.data() + end_, static_cast<std::streamsize>(buffer_.size() - end_));
     const auto got = static_cast<std::size_t>(in_.gcount());
@@ -172,6 +184,8 @@ class csv_line_reader {
   std::size_t begin_ = 0;
   std::size_t end_ = 0;
   std::size_t total_ = 0;
+  std::size_t max_line_;
+  std::size_t lines_ = 0;
   bool eof_ = false;
 };
 
@@ -189,9 +203,9 @@ class csv_line_reader {
 ///                       episode index that is not contiguous and increasing from 0, `t` not restarting at 0 or not
 ///                       consecutive, a header without rows
 /// @see /work/shared/data/PROVENANCE.md (the format)
-[[nodiscard]] inline labeled_dataset read_csv(const std::filesystem::path& file) {
+[[nodiscard]] inline labeled_dataset read_csv(const std::filesystem::path& file, const limits& lim = {}) {
   constexpr std::string_view where = "acttok::read_csv";
-  detail::csv_line_reader lines(file, where);
+  detail::csv_line_reader lines(file, where, lim);
   const std::string fname = file.string();
   std::string_view header;
   if (!lines.next(header))

@@ -22,10 +22,12 @@ foreach(source IN LISTS ACTTOK_FUZZ_SOURCES)
   target_compile_options(${name} PRIVATE ${ACTTOK_FUZZ_FLAGS} -UNDEBUG -g)
   target_link_options(${name} PRIVATE ${ACTTOK_FUZZ_FLAGS})
   list(APPEND ACTTOK_FUZZ_TARGETS ${name})
-  # Saved crashers stay fixed: each target replays its regression inputs once (-runs=0 runs the corpus only).
+  # Saved crashers stay fixed: each target replays its regression inputs once (-runs=0 runs the corpus only),
+  # under the time and memory caps of .ci/fuzz so an input that is slow or allocates gigabytes fails too.
   if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
     add_test(NAME fuzz_regressions.${name}
-             COMMAND ${name} -runs=0 ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+             COMMAND ${name} -runs=0 -timeout=3 -rss_limit_mb=2048 -malloc_limit_mb=1024
+                     ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
   endif()
 endforeach()
 

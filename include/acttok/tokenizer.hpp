@@ -319,7 +319,7 @@ class tokenizer {
     detail::write_file_atomically(path, to_json().dump(1) + "\n", "tokenizer::save");
   }
 
-  /// Loads a file written by save() (at most lim.file_bytes, nested at most lim.json_depth deep).
+  /// Loads a file written by save() (at most lim.json_bytes, nested at most lim.json_depth deep).
   /// @throws format_error naming the file and the problem
   [[nodiscard]] static tokenizer load(const std::filesystem::path& path, const acttok::limits& lim = {}) {
     const json j = detail::read_json_file(path, "tokenizer::load", lim);

@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -85,12 +86,12 @@ TEST_CASE("bad input: files larger than the limit or without an end") {
   test::fitted_fast().save(dir / "fast.json");
   const std::string file = (dir / "fast.json").string();
   const auto bytes = std::filesystem::file_size(file);
-  CHECK_THROWS_WITH_AS((void)fast::load(file, {.file_bytes = 100}),
+  CHECK_THROWS_WITH_AS((void)fast::load(file, {.json_bytes = 100}),
                        ("tokenizer::load: '" + file + "' has " + std::to_string(bytes) +
-                        " bytes, more than the limit of 100 (acttok::limits::file_bytes)")
+                        " bytes, more than the limit of 100 (acttok::limits::json_bytes)")
                            .c_str(),
                        format_error);
-  CHECK(fast::load(file, {.file_bytes = bytes}).dims() == 3);  // exactly at the limit is fine
+  CHECK(fast::load(file, {.json_bytes = bytes}).dims() == 3);  // exactly at the limit is fine
 
   // A 2 GiB sparse file is refused by its size before a byte is read.
   sparse_file(dir / "huge.json", off_t{2} << 30);
@@ -98,7 +99,7 @@ TEST_CASE("bad input: files larger than the limit or without an end") {
   const std::string huge_json = (dir / "huge.json").string(), huge_csv = (dir / "huge.csv").string();
   CHECK_THROWS_WITH_AS((void)fast::load(huge_json),
                        ("tokenizer::load: '" + huge_json +
-                        "' has 2147483648 bytes, more than the limit of 1073741824 (acttok::limits::file_bytes)")
+                        "' has 2147483648 bytes, more than the limit of 67108864 (acttok::limits::json_bytes)")
                            .c_str(),
                        format_error);
   CHECK_THROWS_WITH_AS((void)read_dataset(huge_csv),
@@ -110,9 +111,9 @@ TEST_CASE("bad input: files larger than the limit or without an end") {
                        format_error);
 
   // /dev/zero reports no size and never ends: the read stops at the limit, a CSV line at the line limit.
-  CHECK_THROWS_WITH_AS((void)fast::load("/dev/zero", {.file_bytes = 1 << 20}),
-                       "tokenizer::load: '/dev/zero' holds more than the limit of 1048576 bytes "
-                       "(acttok::limits::file_bytes)",
+  CHECK_THROWS_WITH_AS((void)fast::load("/dev/zero"),
+                       "tokenizer::load: '/dev/zero' holds more than the limit of 67108864 bytes "
+                       "(acttok::limits::json_bytes)",
                        format_error);
   CHECK_THROWS_WITH_AS((void)read_csv("/dev/zero"),
                        "acttok::read_csv: /dev/zero:1: the line is longer than the limit of 16777216 bytes "
@@ -230,9 +231,15 @@ TEST_CASE("bad input: tokenizer files whose sizes are inconsistent or beyond the
 TEST_CASE("bad input: Hugging Face files with ids or sizes beyond the limits") {
   json j = json::parse(hf::tokenizer_json_text(test::fitted_fast_hf().codec()));
   auto& vocab = j["model"]["vocab"];
-  const std::string token = vocab.begin().key();
+  std::string token;  // a printable one (messages escape the others, e.g. FAST's chr(0))
+  for (const auto& [key, id] : vocab.items())
+    if (token.empty() && key.find_first_of("'\\") == std::string::npos &&
+        std::all_of(key.begin(), key.end(), [](char c) { return static_cast<unsigned char>(c) > 0x20; }))
+      token = key;
+  REQUIRE_FALSE(token.empty());
   for (const std::int64_t id : {std::int64_t{2147483647}, std::int64_t{50'000'000}}) {
     vocab[token] = id;
+    CAPTURE(id);
     CHECK_THROWS_WITH_AS((void)hf::parse_tokenizer_json(j.dump()),
                          ("tokenizer.json.model.vocab['" + token + "'] is " + std::to_string(id) +
                           ", more than the largest id 1048575 allowed (acttok::limits::vocab_size)")

@@ -74,7 +74,7 @@ def main():
     with open(w("long.jsonl"), "w") as f:
         f.write("[" + ",".join(["5"] * 100000) + "]\n")
     with open(w("huge_number.jsonl"), "w") as f:
-        f.write("[1, 2]\n[1e400]\n")
+        f.write("\n[1e400]\n")
     with open(w("id_2_63.jsonl"), "w") as f:
         f.write("[9223372036854775808]\n")
     with open(w("deep_tokenizer.json"), "w") as f:
@@ -150,10 +150,11 @@ def main():
         ("load_negative_vocab", ["decode", "--tokenizer", w("hf_negative_vocab.json")], None, 1,
          r"^acttok: error: hf_bpe::from_json: options: field 'vocab_size' is -5, expected >= 1"),
         ("load_dev_zero", ["decode", "--tokenizer", "/dev/zero"], None, 1,
-         r"^acttok: error: any_tokenizer::load: '/dev/zero' holds more than the limit of 1073741824 bytes"),
+         r"^acttok: error: any_tokenizer::load: '/dev/zero' holds more than the limit of 67108864 bytes "
+         r"\(acttok::limits::json_bytes\)"),
         ("load_sparse", ["encode", "--tokenizer", w("sparse.json"), "--data", csv], None, 1,
          r"^acttok: error: any_tokenizer::load: '.*sparse.json' has 2147483648 bytes, more than the limit of "
-         r"1073741824 \(acttok::limits::file_bytes\)"),
+         r"67108864 \(acttok::limits::json_bytes\)"),
         ("import_hf_deep", ["import-hf", hf_deep, "--out", w("never.json")], None, 1,
          r"^acttok: error: tokenizer.json: " + limit_depth),
         ("import_hf_id_2_31", ["import-hf", hf_big_id, "--out", w("never.json")], None, 1,

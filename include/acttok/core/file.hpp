@@ -22,17 +22,17 @@
 
 namespace acttok::detail {
 
-/// Reads a whole file of at most `max_bytes` (checked against the size the file system reports before reading, and
+/// Reads a whole JSON file of at most `max_bytes` (acttok::limits::json_bytes) (checked against the size the file system reports before reading, and
 /// again while reading, for devices and pipes that report none).
 /// @throws format_error naming the file if it cannot be opened or read, or is larger than `max_bytes`
 [[nodiscard]] inline std::string read_file(const std::filesystem::path& path, std::string_view where,
-                                           std::uint64_t max_bytes = std::uint64_t{1} << 30) {
+                                           std::uint64_t max_bytes = std::uint64_t{64} << 20) {
   std::error_code ec;
   if (std::filesystem::is_regular_file(path, ec)) {
     const std::uintmax_t size = std::filesystem::file_size(path, ec);
     if (!ec && size > max_bytes)
       raise<format_error>(where, ": '", path.string(), "' has ", size, " bytes, more than the limit of ", max_bytes,
-                          " (acttok::limits::file_bytes)");
+                          " (acttok::limits::json_bytes)");
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) raise<format_error>(where, ": cannot open '", path.string(), "': ", std::strerror(errno));
@@ -43,7 +43,7 @@ namespace acttok::detail {
     const auto got = static_cast<std::size_t>(in.gcount());
     if (out.size() + got > max_bytes)
       raise<format_error>(where, ": '", path.string(), "' holds more than the limit of ", max_bytes,
-                          " bytes (acttok::limits::file_bytes)");
+                          " bytes (acttok::limits::json_bytes)");
     out.append(block, got);
   }
   if (in.bad()) raise<format_error>(where, ": error reading '", path.string(), "'");

@@ -19,7 +19,9 @@ namespace acttok {
 struct limits {
   /// Nesting of JSON arrays and objects (tokenizer files, Hugging Face files, codes read as JSON).
   std::size_t json_depth = 256;
-  /// Bytes of one file read whole or streamed (tokenizer files, Hugging Face files, datasets).
+  /// Bytes of one JSON file (tokenizer files, Hugging Face files), read whole before parsing.
+  std::uint64_t json_bytes = std::uint64_t{64} << 20;  // 64 MiB
+  /// Bytes of one dataset file (CSV, .npy, .npz, HDF5).
   std::uint64_t file_bytes = std::uint64_t{1} << 30;  // 1 GiB
   /// Bytes of one text line (a CSV row, a code line on the tool's stdin).
   std::size_t line_bytes = std::size_t{16} << 20;  // 16 MiB

@@ -94,12 +94,12 @@ template <class E = format_error>
   return json::parse(text.begin(), text.end());
 }
 
-/// Reads and parses a whole JSON file (at most `lim.file_bytes`, nested at most `lim.json_depth` deep).
+/// Reads and parses a whole JSON file (at most `lim.json_bytes`, nested at most `lim.json_depth` deep).
 /// @throws format_error naming `where` and the file if it cannot be read, is too large or too deep, or is not valid
 ///         JSON (including numbers beyond double's range, which nlohmann reports as out_of_range)
 [[nodiscard]] inline json read_json_file(const std::filesystem::path& path, std::string_view where,
                                          const limits& lim = {}) {
-  const std::string text = read_file(path, where, lim.file_bytes);
+  const std::string text = read_file(path, where, lim.json_bytes);
   const std::string subject = concat(where, ": '", path.string(), "'");
   try {
     return parse_json(text, subject, lim.json_depth);

@@ -48,6 +48,17 @@ using ordered_json = nlohmann::ordered_json;
   }
 }
 
+// A token for a message: as is when printable, else JSON-escaped without its quotes (FAST's alphabet starts at
+// chr(0), and a NUL would end the message's C string).
+[[nodiscard]] inline std::string quotable(const std::string& token) {
+  for (const char c : token)
+    if (static_cast<unsigned char>(c) < 0x20 || c == '\'' || c == '\\' || c == 0x7F) {
+      const std::string escaped = json(token).dump();
+      return escaped.substr(1, escaped.size() - 2);
+    }
+  return token;
+}
+
 // `object[field]` if present and not null.
 [[nodiscard]] inline const json* field(const json& object, std::string_view name) {
   const auto it = object.find(name);
@@ -151,11 +162,12 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
   for (const auto& [token, id] : vocab_j->items()) {
     if (!id.is_number_integer() || id.get<std::int64_t>() < 0 ||
         id.get<std::int64_t>() > std::numeric_limits<token_id>::max())
-      acttok::detail::raise<format_error>(mw, ".vocab['", token, "'] is ", id.dump(),
+      acttok::detail::raise<format_error>(mw, ".vocab['", detail::quotable(token), "'] is ", id.dump(),
                                           ", expected an id in [0, 2147483647]");
     if (id.get<std::int64_t>() >= lim.vocab_size)
-      acttok::detail::raise<format_error>(mw, ".vocab['", token, "'] is ", id.dump(), ", more than the largest id ",
-                                          lim.vocab_size - 1, " allowed (acttok::limits::vocab_size)");
+      acttok::detail::raise<format_error>(mw, ".vocab['", detail::quotable(token), "'] is ", id.dump(),
+                                          ", more than the largest id ", lim.vocab_size - 1,
+                                          " allowed (acttok::limits::vocab_size)");
     vocab.emplace_back(token, token_id(id.get<std::int64_t>()));
   }
   const json* merges_j = detail::field(*model, "merges");
@@ -187,7 +199,7 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
 /// Reads tokenizer.json. @throws format_error (see parse_tokenizer_json) or if the file cannot be read
 [[nodiscard]] inline hf_bpe read_tokenizer_json(const std::filesystem::path& path, symbol min_token = 0,
                                                 bool clean_up = false, const limits& lim = {}) {
-  return parse_tokenizer_json(acttok::detail::read_file(path, "read_tokenizer_json", lim.file_bytes), min_token,
+  return parse_tokenizer_json(acttok::detail::read_file(path, "read_tokenizer_json", lim.json_bytes), min_token,
                               clean_up, path.filename().string(), lim);
 }
 
@@ -270,7 +282,7 @@ inline void write_tokenizer_json(const hf_bpe& codec, const std::filesystem::pat
 
 /// Reads processor_config.json. @throws format_error
 [[nodiscard]] inline hf_fast_config read_processor_config(const std::filesystem::path& path, const limits& lim = {}) {
-  return parse_processor_config(acttok::detail::read_file(path, "read_processor_config", lim.file_bytes),
+  return parse_processor_config(acttok::detail::read_file(path, "read_processor_config", lim.json_bytes),
                                 path.filename().string(), lim);
 }
 
@@ -332,7 +344,7 @@ struct fast_directory {
   bool clean_up = false;
   if (std::filesystem::exists(dir / "tokenizer_config.json"))
     clean_up = parse_tokenizer_config(
-        acttok::detail::read_file(dir / "tokenizer_config.json", "read_directory", lim.file_bytes),
+        acttok::detail::read_file(dir / "tokenizer_config.json", "read_directory", lim.json_bytes),
         "tokenizer_config.json", lim);
   return fast_directory{read_tokenizer_json(dir / "tokenizer.json", config.min_token, clean_up, lim), config};
 }

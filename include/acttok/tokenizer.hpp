@@ -224,11 +224,39 @@ class tokenizer {
     if (std::cmp_greater(input.size(), max_rows * d))
       return fail("tokenizer::decode: the code has ", input.size(), " values, more than the limit of ", max_rows * d,
                   " (acttok::limits::chunk_length ", max_rows, " rows × D = ", d, ")");
-    try {
-      return decode_bounded(input, opt, d, max_rows);
-    } catch (const std::bad_alloc&) {
-      return fail("tokenizer::decode: out of memory decoding a code of ", input.size(), " values (D = ", d, ")");
+    if (opt.mode == decode_mode::strict) {
+      auto symbols = codec_.try_decode(input);
+      if (!symbols) return failure{symbols.reason()};
+      const auto& s = symbols.value();
+      const auto count = static_cast<index>(s.size());
+      if (count == 0 || count % d != 0)
+        return fail("tokenizer::decode: the code decodes to ", count, " symbols, expected a positive multiple of D = ",
+                    d, " (", input.size(), " code values)");
+      const index rows = count / d;
+      if (rows > max_rows)
+        return fail("tokenizer::decode: the code decodes to ", rows, " coefficient rows (", count,
+                    " symbols), more than the limit of ", max_rows, " (acttok::limits::chunk_length)");
+      const index natural = transform_.natural_length(rows);
+      // A code whose length does not fix the chunk (truncated DCT, B-splines) must have the fixed row count.
+      const auto expected_horizon = opt.horizon ? opt.horizon : (natural == 0 ? std::optional(default_horizon(opt))
+                                                                               : std::nullopt);
+      if (expected_horizon && rows != transform_.rows_for(*expected_horizon))
+        return fail("tokenizer::decode: the code decodes to ", rows, " coefficient rows (", count,
+                    " symbols), expected ", transform_.rows_for(*expected_horizon), " for horizon ", *expected_horizon);
+      return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d),
+                                   opt.render_length.value_or(natural > 0 ? natural : *expected_horizon));
     }
+    // reference / relaxed: lenient codec decode, then force the expected shape.
+    const index h = default_horizon(opt);
+    const index rows = transform_.rows_for(h);
+    const auto want = static_cast<std::size_t>(rows * d);
+    auto symbols = lenient_decode(input);
+    const index out_length = opt.render_length.value_or(h);
+    if (!symbols || (opt.mode == decode_mode::reference && symbols.value().size() != want))
+      return render(matrix_d::Zero(rows, d), out_length);  // the reference's zeros: any failure → zero coefficients
+    auto s = std::move(symbols).value();
+    s.resize(want, symbol_type{});  // relaxed: truncate or zero-pad the symbols
+    return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d), out_length);
   }
 
   /// try_decode, throwing decode_error with the reason.
@@ -371,43 +399,6 @@ class tokenizer {
                                          "render_length");
   }
 
-  // try_decode once the options and the code's length are within the limits.
-  [[nodiscard]] result<matrix_d> decode_bounded(std::span<const code_value> input, const decode_options& opt, index d,
-                                                index max_rows) const {
-    if (opt.mode == decode_mode::strict) {
-      auto symbols = codec_.try_decode(input);
-      if (!symbols) return failure{symbols.reason()};
-      const auto& s = symbols.value();
-      const auto count = static_cast<index>(s.size());
-      if (count == 0 || count % d != 0)
-        return fail("tokenizer::decode: the code decodes to ", count, " symbols, expected a positive multiple of D = ",
-                    d, " (", input.size(), " code values)");
-      const index rows = count / d;
-      if (rows > max_rows)
-        return fail("tokenizer::decode: the code decodes to ", rows, " coefficient rows (", count,
-                    " symbols), more than the limit of ", max_rows, " (acttok::limits::chunk_length)");
-      const index natural = transform_.natural_length(rows);
-      // A code whose length does not fix the chunk (truncated DCT, B-splines) must have the fixed row count.
-      const auto expected_horizon = opt.horizon ? opt.horizon : (natural == 0 ? std::optional(default_horizon(opt))
-                                                                               : std::nullopt);
-      if (expected_horizon && rows != transform_.rows_for(*expected_horizon))
-        return fail("tokenizer::decode: the code decodes to ", rows, " coefficient rows (", count,
-                    " symbols), expected ", transform_.rows_for(*expected_horizon), " for horizon ", *expected_horizon);
-      return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d),
-                                   opt.render_length.value_or(natural > 0 ? natural : *expected_horizon));
-    }
-    // reference / relaxed: lenient codec decode, then force the expected shape.
-    const index h = default_horizon(opt);
-    const index rows = transform_.rows_for(h);
-    const auto want = static_cast<std::size_t>(rows * d);
-    auto symbols = lenient_decode(input);
-    const index out_length = opt.render_length.value_or(h);
-    if (!symbols || (opt.mode == decode_mode::reference && symbols.value().size() != want))
-      return render(matrix_d::Zero(rows, d), out_length);  // the reference's zeros: any failure → zero coefficients
-    auto s = std::move(symbols).value();
-    s.resize(want, symbol_type{});  // relaxed: truncate or zero-pad the symbols
-    return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d), out_length);
-  }
 
 
   [[nodiscard]] result<std::vector<symbol_type>> lenient_decode(std::span<const code_value> input) const {

@@ -195,8 +195,8 @@ TEST_CASE("bad input: a chunk longer than the limit given to encode") {
                        "tokenizer::encode: the chunk's dimension count is 2000, more than the limit of 1024 "
                        "(acttok::limits::dims)",
                        invalid_input);
-  const matrix_d longer = matrix_d::Zero(5000, 3);
-  CHECK(!test::fitted_fast().encode(longer, {.chunk_length = 5000}).empty());
+  const matrix_d longer = matrix_d::Zero(5000, 3);  // a raised limit lets it through
+  CHECK(!test::fitted_fourier_flow().encode(longer, {.chunk_length = 5000}).empty());
 }
 
 TEST_CASE("bad input: tokenizer files whose sizes are inconsistent or beyond the limits (checksum valid)") {

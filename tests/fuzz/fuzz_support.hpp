@@ -129,15 +129,21 @@ inline decode_options read_options(byte_reader& in) {
 }
 
 /// Structure-aware JSON text: the byte 0x01 followed by a 2-byte count c stands for 64·c '[' and 0x02 for 64·c ']',
-/// so a few bytes of a seed or mutation nest a value a million deep anywhere in a file (as a hostile file can).
+/// so a few bytes of a seed or mutation nest a value far beyond the depth limit anywhere in a file (as a hostile
+/// file can). The markers expand to fuzz_max_nesting characters at most: enough to overflow a recursive copy (from
+/// about 100,000 levels), small enough that the load target's seven loads of one input stay within -timeout.
+inline constexpr std::size_t fuzz_max_nesting = std::size_t{1} << 18;
 [[nodiscard]] inline std::string expand_nesting(std::string_view text) {
   std::string out;
+  std::size_t expanded = 0;
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if ((c == '\x01' || c == '\x02') && i + 2 < text.size()) {
       const std::size_t low = static_cast<std::uint8_t>(text[i + 1]), high = static_cast<std::uint8_t>(text[i + 2]);
       const std::size_t count = 64 * (low | (high << 8));
-      out.append(std::min(count, fuzz_max_code - std::min(out.size(), fuzz_max_code)), c == '\x01' ? '[' : ']');
+      const std::size_t n = std::min(count, fuzz_max_nesting - expanded);  // expanded never passes the cap
+      out.append(n, c == '\x01' ? '[' : ']');
+      expanded += n;
       i += 2;
     } else {
       out.push_back(c);

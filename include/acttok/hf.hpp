@@ -7,20 +7,23 @@
 #include "acttok/codec/hf_bpe.hpp"
 #include "acttok/normalize/identity.hpp"
 #include "acttok/quantize/scale_round.hpp"
+#include "acttok/registry/options.hpp"
 #include "acttok/tokenizer.hpp"
-#include "acttok/transform/dct.hpp"
+#include "acttok/transform/scipy_dct.hpp"
 
 #include <filesystem>
+#include <string_view>
 
 namespace acttok {
 
-/// FAST exactly as the reference Python processor (physical-intelligence/fast): DCT in the input's precision,
-/// np.around, the clamp below min_token, chr mapping, byte-level BPE with the GPT-2 pre-split. No normalizer (the
-/// reference expects normalized input; openpi normalizes outside). Encoding never checks an alphabet: like the
+/// FAST exactly as the reference Python processor (physical-intelligence/fast): SciPy's DCT bit for bit in the input's
+/// precision (scipy_dct2, so ids agree with the reference's even at rounding ties), np.around, the clamp below
+/// min_token, chr mapping, byte-level BPE with the GPT-2 pre-split. No normalizer (the reference expects normalized
+/// input; openpi normalizes outside). Encoding never checks an alphabet: like the
 /// reference it clamps below min_token and has no upper clamp (code points the reference would crash on are an
 /// invalid_input).
-/// @see fast-reference.md §1; DESIGN.md "Interoperability with the reference FAST"
-using fast_hf = tokenizer<identity_normalizer, fixed_chunker, dct2, scale_round, hf_bpe>;
+/// @see docs/hf-compatibility.md, docs/hf-exactness.md
+using fast_hf = tokenizer<identity_normalizer, fixed_chunker, scipy_dct2, scale_round, hf_bpe>;
 
 struct fast_hf_options {
   index horizon = 10;              ///< T of the training chunks (and the decode horizon written to processor_config)
@@ -34,7 +37,7 @@ struct fast_hf_options {
 [[nodiscard]] inline fast_hf make_fast_hf(const fast_hf_options& o = {}) {
   hf_bpe_options codec;
   codec.vocab_size = o.vocab_size;
-  return fast_hf(identity_normalizer{}, fixed_chunker(o.horizon, o.stride), dct2{},
+  return fast_hf(identity_normalizer{}, fixed_chunker(o.horizon, o.stride), scipy_dct2{},
                  scale_round(o.scale, out_of_range::unchecked), hf_bpe(codec));
 }
 
@@ -53,7 +56,7 @@ struct fast_hf_options {
   if (files.config.action_dim)
     detail::check_limit<format_error>(*files.config.action_dim, lim.dims, where, "field 'action_dim'", "dims");
   const index horizon = files.config.time_horizon.value_or(default_horizon);
-  fast_hf tok(identity_normalizer{}, fixed_chunker(horizon, 1), dct2{},
+  fast_hf tok(identity_normalizer{}, fixed_chunker(horizon, 1), scipy_dct2{},
               scale_round(files.config.scale, out_of_range::unchecked), std::move(files.codec));
   tok.assume_fitted(files.config.action_dim.value_or(0));
   return tok;
@@ -71,5 +74,23 @@ inline void export_hf(const fast_hf& tok, const std::filesystem::path& dir) {
   if (tok.dims() > 0) config.action_dim = tok.dims();
   hf::write_directory(dir, tok.codec(), config);
 }
+
+/// The Hugging Face compatible FAST in the paradigm registry; it also loads Hugging Face FAST directories.
+struct fast_hf_paradigm {
+  static constexpr std::string_view name = "fast-hf";
+  static constexpr std::string_view summary = "FAST exactly as the Hugging Face processor (byte-level BPE, its files)";
+  using tokenizer_type = fast_hf;
+  using options_type = fast_hf_options;
+  [[nodiscard]] static fast_hf make(const fast_hf_options& o) { return make_fast_hf(o); }
+  template <class F>
+  static void fields(fast_hf_options& o, F&& f) {
+    f("horizon", o.horizon, "T of the training chunks (and the decode horizon of the exported files)");
+    f("stride", o.stride, "training chunks start every stride steps");
+    f("scale", o.scale, "γ");
+    f("vocab_size", o.vocab_size, "BPE vocabulary, alphabet included");
+  }
+  /// A directory holding tokenizer.json + processor_config.json.
+  [[nodiscard]] static fast_hf load_directory(const std::filesystem::path& dir) { return import_hf(dir); }
+};
 
 }  // namespace acttok

@@ -25,6 +25,7 @@ namespace acttok::detail {
 /// Reads a whole JSON file of at most `max_bytes` (acttok::limits::json_bytes) (checked against the size the file system reports before reading, and
 /// again while reading, for devices and pipes that report none).
 /// @throws format_error naming the file if it cannot be opened or read, or is larger than `max_bytes`
+template <class = void>
 [[nodiscard]] inline std::string read_file(const std::filesystem::path& path, std::string_view where,
                                            std::uint64_t max_bytes = std::uint64_t{64} << 20) {
   std::error_code ec;
@@ -54,6 +55,7 @@ namespace acttok::detail {
 /// bytes go to a sibling temporary file, which is flushed to the disk (fsync) and only then renamed over `path`;
 /// the directory is synced too so the rename itself is durable.
 /// @throws error naming the file if any step fails (the original file, if any, is untouched; no temporary is left)
+template <class = void>
 inline void write_file_atomically(const std::filesystem::path& path, std::string_view bytes, std::string_view where) {
   auto tmp = path;
   tmp += ".partial";

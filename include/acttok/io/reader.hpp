@@ -30,6 +30,7 @@ inline constexpr bool reader_has_hdf5 = false;
 namespace detail {
 
 /// read_dataset's dispatch by extension, once the file's size is within the limit.
+template <class = void>
 [[nodiscard]] inline labeled_dataset read_dataset_by_extension(const std::filesystem::path& file, const limits& lim) {
   std::string ext = file.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
@@ -58,6 +59,7 @@ namespace detail {
 /// it is read; running out of memory while reading is a format_error naming the file.
 /// @throws format_error  for an unknown extension (listing the known ones), for HDF5 files in a build without
 ///                       ACTTOK_WITH_HDF5 (saying how to enable it), and whatever the chosen reader throws
+template <class = void>
 [[nodiscard]] inline labeled_dataset read_dataset(const std::filesystem::path& file, const limits& lim = {}) {
   std::error_code ec;
   if (std::filesystem::is_regular_file(file, ec)) {

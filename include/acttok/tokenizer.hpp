@@ -3,17 +3,17 @@
 #pragma once
 
 #include "acttok/chunk/concepts.hpp"
-#include "acttok/chunk/fixed.hpp"
 #include "acttok/codec/concepts.hpp"
 #include "acttok/core/checksum.hpp"
+#include "acttok/core/dataset_check.hpp"
 #include "acttok/core/error.hpp"
 #include "acttok/core/file.hpp"
 #include "acttok/core/parallel.hpp"
 #include "acttok/core/result.hpp"
 #include "acttok/core/serialize.hpp"
 #include "acttok/core/types.hpp"
+#include "acttok/core/window.hpp"
 #include "acttok/normalize/concepts.hpp"
-#include "acttok/normalize/detail/affine.hpp"  // detail::check_dataset
 #include "acttok/quantize/concepts.hpp"
 #include "acttok/transform/concepts.hpp"
 
@@ -51,13 +51,6 @@ struct decode_options {
 struct fit_options {
   unsigned threads = 0;  ///< 0: all hardware threads
 };
-
-namespace detail {
-template <class Q>
-concept counts_nonzero = requires(const Q q, const matrix_d& x) {
-  { q.template count_nonzero<double>(x) } -> std::convertible_to<index>;
-};
-}  // namespace detail
 
 /// A tokenizer composed of five policies, all values (stateless ones cost nothing):
 ///   raw actions ─N─▶ normalized ─K─▶ chunks (H_i×D) ─T─▶ coefficients (R×D) ─Q─▶ symbols ─C─▶ code
@@ -98,15 +91,15 @@ class tokenizer {
   void fit(const dataset<double>& data, const fit_options& opt = {}) {
     dims_ = detail::check_dataset(data, "tokenizer::fit");
     fitted_ = false;
-    if constexpr (requires { quantizer_.reset(); }) quantizer_.reset();
+    if constexpr (ResettableQuantizer<Q>) quantizer_.reset();
     normalizer_.fit(data);
     dataset<double> normalized(data.size());
     detail::parallel_for(data.size(), opt.threads,
                          [&](std::size_t i) { normalized[i] = normalizer_.normalize(data[i]); });
     const complexity_measure measure = this->measure();
-    if constexpr (requires { chunker_.fit(normalized, measure, opt.threads); })
+    if constexpr (ThreadedCalibratedChunker<K, complexity_measure>)
       chunker_.fit(normalized, measure, opt.threads);
-    else if constexpr (requires { chunker_.fit(normalized, measure); })
+    else if constexpr (CalibratedChunker<K, complexity_measure>)
       chunker_.fit(normalized, measure);
 
     // Every (episode, window) pair, in episode order then window order.
@@ -122,7 +115,7 @@ class tokenizer {
       coeffs[j] = transform_.forward(extract_window<double>(normalized[all[j].first], all[j].second));
     });
     normalized = {};
-    if constexpr (requires { quantizer_.fit(std::span<const matrix_d>(coeffs)); })
+    if constexpr (FittableQuantizer<Q>)
       quantizer_.fit(std::span<const matrix_d>(coeffs));
     std::vector<std::vector<symbol_type>> sequences(all.size());
     detail::parallel_for(all.size(), opt.threads, [&](std::size_t j) {
@@ -131,7 +124,7 @@ class tokenizer {
       coeffs[j] = {};
     });
     const codec_fit_context ctx{dims_, quantizer_.alphabet(), opt.threads};
-    if constexpr (requires { codec_.fit(sequences, ctx); }) codec_.fit(sequences, ctx);
+    if constexpr (FittableCodec<C>) codec_.fit(sequences, ctx);
     fitted_ = true;
   }
 
@@ -163,7 +156,7 @@ class tokenizer {
   /// transform and quantizer (one DCT in the code base).
   [[nodiscard]] index complexity(const Eigen::Ref<const matrix_d>& normalized_chunk) const {
     const matrix_d c = transform_.forward(normalized_chunk);
-    if constexpr (detail::counts_nonzero<Q>) {
+    if constexpr (NonzeroCountingQuantizer<Q>) {
       return quantizer_.template count_nonzero<double>(c);
     } else {
       const auto s = quantizer_.quantize(c);
@@ -354,7 +347,7 @@ class tokenizer {
   }
 
   [[nodiscard]] result<std::vector<symbol_type>> lenient_decode(std::span<const code_value> input) const {
-    if constexpr (requires { codec_.decode_reference(input); }) return codec_.decode_reference(input);
+    if constexpr (ReferenceDecodingCodec<C>) return codec_.decode_reference(input);
     else return codec_.try_decode(input);
   }
 

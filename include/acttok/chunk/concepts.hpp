@@ -4,18 +4,12 @@
 
 #include "acttok/core/serialize.hpp"
 #include "acttok/core/types.hpp"
+#include "acttok/core/window.hpp"
 
 #include <concepts>
 #include <vector>
 
 namespace acttok {
-
-/// Rows [start, start + length) of an episode. Rows past the episode's end repeat its last action.
-struct window {
-  index start = 0;
-  index length = 0;
-  friend bool operator==(const window&, const window&) = default;
-};
 
 namespace detail {
 /// Stand-in for the tokenizer's complexity measure (count of non-zero quantized coefficients of a chunk).
@@ -26,13 +20,27 @@ struct complexity_archetype {
 
 /// A Chunker says which windows of an episode become chunks. Complexity-driven chunkers measure a candidate chunk
 /// with the tokenizer's own transform and quantizer through the `complexity` callable, never a DCT of their own.
-/// Optional: `template <class F> void fit(const dataset<double>& normalized, F&& complexity)` (calibration), or the
-/// same with a third argument, `unsigned threads`, which the tokenizer passes its fit_options::threads.
+/// Optional: CalibratedChunker or ThreadedCalibratedChunker (below), calibration on the normalized episodes.
 template <class K>
 concept Chunker = std::copy_constructible<K> && Serializable<K> &&
   requires(const K k, const matrix_d& episode, const detail::complexity_archetype& complexity) {
     { k.windows(episode, complexity) } -> std::same_as<std::vector<window>>;
     { k.max_length() } -> std::convertible_to<index>;  // longest chunk produced: bound for decode and buffers
+  };
+
+// Optional hooks the tokenizer uses when a chunker has them; F is the tokenizer's complexity measure.
+
+/// A chunker calibrated on the normalized training episodes (Stable-FAST's target complexity).
+template <class K, class F>
+concept CalibratedChunker = requires(K k, const dataset<double>& normalized, const F& complexity) {
+  k.fit(normalized, complexity);
+};
+
+/// A calibrated chunker that also takes the number of threads (the tokenizer passes its fit_options::threads).
+template <class K, class F>
+concept ThreadedCalibratedChunker =
+  requires(K k, const dataset<double>& normalized, const F& complexity, unsigned threads) {
+    k.fit(normalized, complexity, threads);
   };
 
 }  // namespace acttok

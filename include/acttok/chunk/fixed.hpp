@@ -4,6 +4,7 @@
 
 #include "acttok/chunk/concepts.hpp"
 #include "acttok/core/error.hpp"
+#include "acttok/core/window.hpp"  // extract_window, with the chunkers
 
 #include <vector>
 
@@ -57,20 +58,5 @@ class fixed_chunker {
 };
 
 static_assert(Chunker<fixed_chunker>);
-
-/// Rows [w.start, w.start + w.length) of `episode`; rows past its end repeat the last action (FAST/Stable-FAST
-/// padding). @throws invalid_input if the episode is empty or the window starts outside it
-template <Real S>
-[[nodiscard]] matrix<S> extract_window(const Eigen::Ref<const matrix<S>>& episode, window w) {
-  const index n = episode.rows();
-  if (n < 1 || w.start < 0 || w.start >= n || w.length < 1)
-    detail::raise<invalid_input>("extract_window: window [", w.start, ", +", w.length, ") does not start inside an ",
-                                 "episode of ", n, " steps");
-  matrix<S> out(w.length, episode.cols());
-  const index real = std::min(w.length, n - w.start);
-  out.topRows(real) = episode.middleRows(w.start, real);
-  for (index r = real; r < w.length; ++r) out.row(r) = episode.row(n - 1);
-  return out;
-}
 
 }  // namespace acttok

@@ -22,7 +22,7 @@ struct codec_fit_context {
 };
 
 /// A Codec turns one chunk's flattened symbols (row-major over [R, D]) into a code and back.
-/// Optional: `void fit(const std::vector<std::vector<symbol_type>>& sequences, const codec_fit_context&)`.
+/// Optional: FittableCodec (fit on the training sequences), ReferenceDecodingCodec (the reference's lenient decode).
 template <class C>
 concept Codec = std::copy_constructible<C> && Serializable<C> &&
   requires {
@@ -34,6 +34,21 @@ concept Codec = std::copy_constructible<C> && Serializable<C> &&
     // never throws on bad code: model output is untrusted; the reason says what and where
     { c.try_decode(code) } -> std::same_as<result<std::vector<typename C::symbol_type>>>;
   };
+
+// Optional hooks the tokenizer uses when a codec has them.
+
+/// A codec that learns from the training chunks' symbol sequences (a BPE vocabulary, VQ codebooks).
+template <class C>
+concept FittableCodec =
+  requires(C c, const std::vector<std::vector<typename C::symbol_type>>& sequences, const codec_fit_context& ctx) {
+    c.fit(sequences, ctx);
+  };
+
+/// A codec with the reference implementation's lenient decode (decode_mode::reference and relaxed use it).
+template <class C>
+concept ReferenceDecodingCodec = requires(const C c, std::span<const typename C::code_type> code) {
+  c.decode_reference(code);
+};
 
 /// A codec whose code is token ids from a finite vocabulary [0, vocab_size()).
 template <class C>

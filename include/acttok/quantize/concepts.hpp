@@ -23,7 +23,7 @@ struct symbol_range {
 };
 
 /// A Quantizer maps real coefficients to symbols (integers, or reals for continuous codes) and back.
-/// Optional: `void fit(std::span<const matrix_d> coefficients)` learns its range; the tokenizer calls it when present.
+/// Optional: FittableQuantizer (learns its range), ResettableQuantizer, NonzeroCountingQuantizer (below).
 template <class Q>
 concept Quantizer = std::copy_constructible<Q> && Serializable<Q> &&
   requires { typename Q::symbol_type; } &&  // what the codec consumes: `symbol` or double
@@ -33,5 +33,21 @@ concept Quantizer = std::copy_constructible<Q> && Serializable<Q> &&
     { q.dequantize(s) } -> std::same_as<matrix_d>;                         // decode runs in double, like the reference
     { q.alphabet() } -> std::same_as<std::optional<symbol_range>>;         // fitted range of a discrete quantizer
   };
+
+// Optional hooks the tokenizer uses when a quantizer has them.
+
+/// A quantizer that learns its range from the training coefficients (tokenizer::fit calls it after the transform).
+template <class Q>
+concept FittableQuantizer = requires(Q q, std::span<const matrix_d> coefficients) { q.fit(coefficients); };
+
+/// A quantizer whose previous fit must be dropped before the next one (a range widened by one fit only).
+template <class Q>
+concept ResettableQuantizer = requires(Q q) { q.reset(); };
+
+/// A quantizer that counts the non-zero symbols of coefficients without building them (Stable-FAST's complexity).
+template <class Q>
+concept NonzeroCountingQuantizer = requires(const Q q, const matrix_d& x) {
+  { q.template count_nonzero<double>(x) } -> std::convertible_to<index>;
+};
 
 }  // namespace acttok

@@ -2,6 +2,7 @@
 // acttok: shared pieces of the per-dimension affine normalizers (fit checks, JSON vectors, apply).
 #pragma once
 
+#include "acttok/core/dataset_check.hpp"  // check_dataset, with the normalizers
 #include "acttok/core/error.hpp"
 #include "acttok/core/serialize.hpp"
 #include "acttok/core/types.hpp"
@@ -11,24 +12,6 @@
 #include <vector>
 
 namespace acttok::detail {
-
-/// Checks a dataset before fitting: non-empty, every episode non-empty with the same D, all values finite.
-/// @returns D
-inline index check_dataset(const dataset<double>& data, std::string_view where) {
-  if (data.empty()) raise<invalid_input>(where, ": the dataset has no episodes, expected at least 1");
-  const index d = data.front().cols();
-  for (std::size_t e = 0; e < data.size(); ++e) {
-    const auto& ep = data[e];
-    if (ep.rows() == 0) raise<invalid_input>(where, ": episode ", e, " has 0 steps, expected at least 1");
-    if (ep.cols() != d || d == 0)
-      raise<invalid_input>(where, ": episode ", e, " has ", ep.cols(), " dimensions, expected ", d,
-                           " (the first episode's, at least 1)");
-    if (const auto at = first_non_finite(ep))
-      raise<invalid_input>(where, ": episode ", e, " step ", at->first, " dim ", at->second, " is ",
-                           ep(at->first, at->second), ", expected a finite value");
-  }
-  return d;
-}
 
 /// Reads a JSON array of doubles of length `n` (or any length when n < 0).
 inline std::vector<double> get_vector(const json& j, std::string_view where, std::string_view field, index n) {

@@ -2,28 +2,14 @@
 // acttok: the DCT-II kernels behind dct2 (even/odd folded basis, register-blocked products, runtime SIMD dispatch).
 #pragma once
 
+#include "acttok/core/detail/compiler.hpp"
+#include "acttok/core/detail/simd.hpp"
 #include "acttok/core/types.hpp"
 
-#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <numbers>
 #include <vector>
-
-// x86-64 with GCC or Clang: the kernels are compiled three times (baseline, AVX2+FMA, AVX-512F) and the widest
-// one the CPU runs is picked at run time, so a default `-O3` build (SSE2 only) still gets the wide products.
-#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__)) && \
-    !defined(ACTTOK_NO_SIMD_DISPATCH)
-#define ACTTOK_DCT_DISPATCH 1
-#else
-#define ACTTOK_DCT_DISPATCH 0
-#endif
-
-#if defined(__GNUC__) || defined(__clang__)
-#define ACTTOK_DCT_INLINE [[gnu::always_inline]] inline
-#else
-#define ACTTOK_DCT_INLINE inline
-#endif
 
 namespace acttok::detail {
 
@@ -131,7 +117,7 @@ struct simd_vec {
 /// Dense product on padded rows: out[j] = Σ_c m[j][c] · in[c] for RB rows j and NV vectors of W lanes, accumulated
 /// in registers (RB·NV accumulators; every input vector is loaded once per RB rows).
 template <class S, int W, int NV, int RB>
-ACTTOK_DCT_INLINE void dct_block(const S* m, index cols, const S* in, index in_stride, S* out, index out_stride) {
+ACTTOK_ALWAYS_INLINE void dct_block(const S* m, index cols, const S* in, index in_stride, S* out, index out_stride) {
   using V = typename simd_vec<S, W * static_cast<int>(sizeof(S))>::type;
   using U = typename simd_vec<S, W * static_cast<int>(sizeof(S))>::unaligned;
   constexpr auto rb = static_cast<std::size_t>(RB), nv = static_cast<std::size_t>(NV);
@@ -153,7 +139,7 @@ ACTTOK_DCT_INLINE void dct_block(const S* m, index cols, const S* in, index in_s
 
 // All rows in blocks of RB, then the remainder in blocks of RB/2, RB/4, …, 1.
 template <class S, int W, int NV, int RB>
-ACTTOK_DCT_INLINE void dct_rows(const S* m, index rows, index cols, const S* in, index in_stride, S* out,
+ACTTOK_ALWAYS_INLINE void dct_rows(const S* m, index rows, index cols, const S* in, index in_stride, S* out,
                                 index out_stride, index j) {
   for (; j + RB <= rows; j += RB) dct_block<S, W, NV, RB>(m + j * cols, cols, in, in_stride, out + j * out_stride, out_stride);
   if constexpr (RB > 1) dct_rows<S, W, NV, RB / 2>(m, rows, cols, in, in_stride, out, out_stride, j);
@@ -166,7 +152,7 @@ inline constexpr int dct_row_block = (Registers - 1 - NV) / NV >= 8 ? 8 : ((Regi
 
 /// m (rows×cols) times workspace rows (`width` lanes, a multiple of W), in column blocks of up to 4 vectors.
 template <class S, int W, int Registers>
-ACTTOK_DCT_INLINE void dct_product(const S* m, index rows, index cols, const S* in, index in_stride, S* out,
+ACTTOK_ALWAYS_INLINE void dct_product(const S* m, index rows, index cols, const S* in, index in_stride, S* out,
                                    index out_stride, index width) {
   index l = 0;
   for (; l + 4 * W <= width; l += 4 * W)
@@ -205,7 +191,7 @@ inline S* dct_workspace(std::size_t elements) {
 
 /// Forward DCT-II of every chunk of the job (W lanes per vector, `Registers` vector registers).
 template <class S, int W, int Registers>
-ACTTOK_DCT_INLINE void dct_forward_job(const dct_job<S>& job) {
+ACTTOK_ALWAYS_INLINE void dct_forward_job(const dct_job<S>& job) {
   const dct_plan<S>& p = *job.plan;
   const index n = p.n, d = job.d, width = (d + W - 1) / W * W;
   S* v = dct_workspace<S>(static_cast<std::size_t>(2 * n * width));
@@ -254,7 +240,7 @@ ACTTOK_DCT_INLINE void dct_forward_job(const dct_job<S>& job) {
 
 /// Inverse (the transpose: coefficients → samples) of every chunk of the job.
 template <class S, int W, int Registers>
-ACTTOK_DCT_INLINE void dct_inverse_job(const dct_job<S>& job) {
+ACTTOK_ALWAYS_INLINE void dct_inverse_job(const dct_job<S>& job) {
   const dct_plan<S>& p = *job.plan;
   const index n = p.n, d = job.d, width = (d + W - 1) / W * W;
   S* v = dct_workspace<S>(static_cast<std::size_t>(2 * n * width));
@@ -300,84 +286,47 @@ ACTTOK_DCT_INLINE void dct_inverse_job(const dct_job<S>& job) {
 
 // ---- dispatch ---------------------------------------------------------------------------------------------------
 
-/// Instruction sets the kernels are compiled for.
-enum class simd_level : int { baseline = 0, avx2 = 1, avx512 = 2 };
-
-/// The widest level this CPU runs.
-[[nodiscard]] inline simd_level detected_simd_level() noexcept {
-#if ACTTOK_DCT_DISPATCH
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f")) return simd_level::avx512;
-  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return simd_level::avx2;
-#endif
-  return simd_level::baseline;
+// The kernels per instruction set (simd_dispatch), templates on the scalar so that they are compiled only where a
+// transform calls them: lanes = vector bytes / sizeof(S) (16 bytes in the baseline build: SSE2 on x86-64, NEON
+// elsewhere, scalar code where neither exists; 32 with AVX2, 64 with AVX-512), block rows to match.
+template <class S>
+inline void dct_forward_on(simd_baseline, const dct_job<S>& j) {
+  dct_forward_job<S, 16 / sizeof(S), 16>(j);
 }
-
-inline std::atomic<int>& simd_level_slot() noexcept {
-  static std::atomic<int> level{static_cast<int>(detected_simd_level())};
-  return level;
+template <class S>
+inline void dct_inverse_on(simd_baseline, const dct_job<S>& j) {
+  dct_inverse_job<S, 16 / sizeof(S), 16>(j);
 }
-
-/// The level the DCT kernels use now (the detected one unless lowered).
-[[nodiscard]] inline simd_level active_simd_level() noexcept {
-  return static_cast<simd_level>(simd_level_slot().load(std::memory_order_relaxed));
+#if ACTTOK_SIMD_DISPATCH
+template <class S>
+[[ACTTOK_TARGET_AVX2]] inline void dct_forward_on(simd_avx2, const dct_job<S>& j) {
+  dct_forward_job<S, 32 / sizeof(S), 16>(j);
 }
-
-/// Selects the kernels (for tests and benchmarks), capped at what the CPU runs; returns the level in effect.
-inline simd_level set_simd_level(simd_level wanted) noexcept {
-  const simd_level level = static_cast<int>(wanted) < static_cast<int>(detected_simd_level()) ? wanted
-                                                                                                : detected_simd_level();
-  simd_level_slot().store(static_cast<int>(level), std::memory_order_relaxed);
-  return level;
+template <class S>
+[[ACTTOK_TARGET_AVX2]] inline void dct_inverse_on(simd_avx2, const dct_job<S>& j) {
+  dct_inverse_job<S, 32 / sizeof(S), 16>(j);
 }
-
-// The baseline build: 16-byte vectors (SSE2 on x86-64, NEON elsewhere, scalar code where neither exists).
-inline void dct_forward_baseline(const dct_job<float>& j) { dct_forward_job<float, 4, 16>(j); }
-inline void dct_forward_baseline(const dct_job<double>& j) { dct_forward_job<double, 2, 16>(j); }
-inline void dct_inverse_baseline(const dct_job<float>& j) { dct_inverse_job<float, 4, 16>(j); }
-inline void dct_inverse_baseline(const dct_job<double>& j) { dct_inverse_job<double, 2, 16>(j); }
-
-#if ACTTOK_DCT_DISPATCH
-#define ACTTOK_DCT_AVX2 gnu::target("avx2,fma")
-#define ACTTOK_DCT_AVX512 gnu::target("avx512f,avx2,fma")
-[[ACTTOK_DCT_AVX2]] inline void dct_forward_avx2(const dct_job<float>& j) { dct_forward_job<float, 8, 16>(j); }
-[[ACTTOK_DCT_AVX2]] inline void dct_forward_avx2(const dct_job<double>& j) { dct_forward_job<double, 4, 16>(j); }
-[[ACTTOK_DCT_AVX2]] inline void dct_inverse_avx2(const dct_job<float>& j) { dct_inverse_job<float, 8, 16>(j); }
-[[ACTTOK_DCT_AVX2]] inline void dct_inverse_avx2(const dct_job<double>& j) { dct_inverse_job<double, 4, 16>(j); }
-[[ACTTOK_DCT_AVX512]] inline void dct_forward_avx512(const dct_job<float>& j) { dct_forward_job<float, 16, 32>(j); }
-[[ACTTOK_DCT_AVX512]] inline void dct_forward_avx512(const dct_job<double>& j) { dct_forward_job<double, 8, 32>(j); }
-[[ACTTOK_DCT_AVX512]] inline void dct_inverse_avx512(const dct_job<float>& j) { dct_inverse_job<float, 16, 32>(j); }
-[[ACTTOK_DCT_AVX512]] inline void dct_inverse_avx512(const dct_job<double>& j) { dct_inverse_job<double, 8, 32>(j); }
-#undef ACTTOK_DCT_AVX2
-#undef ACTTOK_DCT_AVX512
+template <class S>
+[[ACTTOK_TARGET_AVX512]] inline void dct_forward_on(simd_avx512, const dct_job<S>& j) {
+  dct_forward_job<S, 64 / sizeof(S), 32>(j);
+}
+template <class S>
+[[ACTTOK_TARGET_AVX512]] inline void dct_inverse_on(simd_avx512, const dct_job<S>& j) {
+  dct_inverse_job<S, 64 / sizeof(S), 32>(j);
+}
 #endif
 
 /// Runs a forward job on the active level's kernel.
 template <class S>
 void dct_forward(const dct_job<S>& job) {
-#if ACTTOK_DCT_DISPATCH
-  switch (active_simd_level()) {
-    case simd_level::avx512: dct_forward_avx512(job); return;
-    case simd_level::avx2: dct_forward_avx2(job); return;
-    default: break;
-  }
-#endif
-  dct_forward_baseline(job);
+  simd_dispatch([&](auto isa) ACTTOK_INLINE_LAMBDA { dct_forward_on(isa, job); });
 }
 
 /// Runs an inverse job on the active level's kernel.
 template <class S>
 void dct_inverse(const dct_job<S>& job) {
-#if ACTTOK_DCT_DISPATCH
-  switch (active_simd_level()) {
-    case simd_level::avx512: dct_inverse_avx512(job); return;
-    case simd_level::avx2: dct_inverse_avx2(job); return;
-    default: break;
-  }
-#endif
-  dct_inverse_baseline(job);
+  simd_dispatch([&](auto isa) ACTTOK_INLINE_LAMBDA { dct_inverse_on(isa, job); });
 }
 
 }  // namespace acttok::detail
 
-#undef ACTTOK_DCT_INLINE

@@ -5,9 +5,11 @@
 #include "acttok/codec/bpe.hpp"
 #include "acttok/io/csv.hpp"
 #include "acttok/normalize/quantile.hpp"
+#include "acttok/paradigms.hpp"
 #include "acttok/tokenizer.hpp"
 
 #include "../support/data.hpp"
+#include "../support/files.hpp"
 #include "../support/int_codec.hpp"
 
 #include <doctest/doctest.h>
@@ -20,7 +22,6 @@ namespace {
 
 using namespace acttok;
 using index = acttok::index;  // not ::index from <strings.h>
-using stable_fast_tokenizer = tokenizer<quantile_normalizer, complexity_targeted_chunker, dct2, scale_round, bpe>;
 
 dataset<double> smooth_episodes(unsigned seed, index count, index dims) {
   std::mt19937 rng(seed);
@@ -38,11 +39,12 @@ dataset<double> smooth_episodes(unsigned seed, index count, index dims) {
   return out;
 }
 
-TEST_CASE("real datasets: fast windows equal the literal Algorithm 1 at levels 1 and 2") {
+TEST_CASE("real datasets: fast windows equal the literal Algorithm 1 at levels 1 and 2" *
+          test::needs_shared_data) {
   for (const char* name : test::shared_dataset_names) {
     const auto file = test::shared_dataset(name);
     if (!file) {
-      MESSAGE("skipped: shared dataset ", name, " is absent");
+      test::skip_missing_dataset(name);
       continue;
     }
     const auto data = read_csv(*file);
@@ -69,7 +71,7 @@ TEST_CASE("real datasets: fast windows equal the literal Algorithm 1 at levels 1
 
 TEST_CASE("stable_fast: fit, encode variable-length chunks, decode with H inferred, actions_in") {
   const auto data = smooth_episodes(7, 30, 3);
-  stable_fast_tokenizer tok(quantile_normalizer{}, complexity_targeted_chunker{}, dct2{}, scale_round{},
+  stable_fast tok(quantile_normalizer{}, complexity_targeted_chunker{}, dct2{}, scale_round{},
                             bpe(bpe::options{256, 2}));
   tok.fit(data);
   REQUIRE(tok.chunker().target().has_value());
@@ -109,15 +111,15 @@ TEST_CASE("stable_fast: fit, encode variable-length chunks, decode with H inferr
   CHECK(try_actions_in(tok, code).value() == tok.decode(code).rows());
 
   // Save and load: the fitted target and every window survive.
-  const auto path = std::filesystem::temp_directory_path() / "acttok_stable_fast_test.json";
+  const test::scratch_dir scratch("stable_fast_test");
+  const auto path = scratch / "tok.json";
   tok.save(path);
-  const auto loaded = stable_fast_tokenizer::load(path);
-  std::filesystem::remove(path);
+  const auto loaded = stable_fast::load(path);
   CHECK(*loaded.chunker().target() == *tok.chunker().target());
   CHECK(loaded.windows(data[3]) == tok.windows(data[3]));
   CHECK(loaded.encode(tok.chunk(data[3]).back()) == tok.encode(tok.chunk(data[3]).back()));
 
-  stable_fast_tokenizer unfitted;
+  stable_fast unfitted;
   CHECK_THROWS_WITH_AS((void)actions_in(unfitted, code), "actions_in: the tokenizer is not fitted (call fit or load first)",
                        acttok::decode_error);
 }

@@ -109,12 +109,13 @@ TEST_CASE("bpe codec: fit, encode and decode round-trip random walks") {
   CHECK(codec.encode(std::vector<symbol>{}).empty());
 }
 
-TEST_CASE("bpe codec: round trips on every shared dataset (round(10x), chunks of 10 rows)") {
+TEST_CASE("bpe codec: round trips on every shared dataset (round(10x), chunks of 10 rows)" *
+          acttok::test::needs_shared_data) {
   for (const std::string name : acttok::test::shared_dataset_names) {
     CAPTURE(name);
     const auto file = acttok::test::shared_dataset(name);
     if (!file) {
-      MESSAGE("skipped: dataset ", name, " not found");
+      acttok::test::skip_missing_dataset(name);
       continue;
     }
     symbol lo = 0, hi = 0;

@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include "../support/data.hpp"
+#include "../support/files.hpp"
 #include "acttok/data/synthetic.hpp"
 #include "acttok/hf.hpp"
 
@@ -58,14 +59,13 @@ TEST_CASE("dct2 + scale_round reproduce the reference's integer coefficients for
 TEST_CASE("import_hf loads a Hugging Face directory; export_hf writes one that imports identically") {
   const auto tok = acttok::import_hf(acttok::test::fixture("hf_acttok_small"));
   REQUIRE(tok.fitted());
-  const auto dir = std::filesystem::temp_directory_path() / "acttok_fast_hf_test";
-  std::filesystem::remove_all(dir);
+  const acttok::test::scratch_dir scratch("fast_hf_test");
+  const auto dir = scratch / "hf";
   acttok::export_hf(tok, dir);
   const auto back = acttok::import_hf(dir);
   CHECK(back.to_json().dump() == tok.to_json().dump());
   for (const char* f : {"tokenizer.json", "processor_config.json", "tokenizer_config.json"})
     CHECK(std::filesystem::exists(dir / f));
-  std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("make_fast_hf fits like the reference fit() and round-trips chunks through its Hugging Face files") {
@@ -76,8 +76,8 @@ TEST_CASE("make_fast_hf fits like the reference fit() and round-trips chunks thr
   for (auto& ep : data) ep = (ep.array() * 0.5).matrix();
   auto tok = acttok::make_fast_hf({.horizon = 10, .vocab_size = 600});
   tok.fit(data);
-  const auto dir = std::filesystem::temp_directory_path() / "acttok_fast_hf_fit_test";
-  std::filesystem::remove_all(dir);
+  const acttok::test::scratch_dir scratch("fast_hf_fit_test");
+  const auto dir = scratch / "hf";
   acttok::export_hf(tok, dir);
   const auto back = acttok::import_hf(dir);
   CHECK(back.dims() == tok.dims());
@@ -89,5 +89,4 @@ TEST_CASE("make_fast_hf fits like the reference fit() and round-trips chunks thr
     // FAST is lossy by rounding only: |error| <= 0.5/γ per coefficient, orthonormal → per sample <= 0.05·sqrt(H).
     CHECK((decoded - c).cwiseAbs().maxCoeff() <= 0.05 * std::sqrt(10.0) + 1e-9);
   }
-  std::filesystem::remove_all(dir);
 }

@@ -3,6 +3,7 @@
 #include "acttok/codec/hf/files.hpp"
 
 #include "../support/data.hpp"
+#include "../support/files.hpp"
 
 #include <doctest/doctest.h>
 
@@ -81,8 +82,8 @@ TEST_CASE("files: processor_config.json round-trips (scale bit-exactly) and chec
 }
 
 TEST_CASE("files: a directory with the three files is a tokenizer") {
-  const auto dir = std::filesystem::temp_directory_path() / "acttok_hf_files_test";
-  std::filesystem::remove_all(dir);
+  const acttok::test::scratch_dir scratch("hf_files_test");
+  const auto dir = scratch / "hf";
   auto codec = parse(layout());
   codec.set_min_token(-5);
   const hf_fast_config config{10.0, 1024, -5, acttok::index{10}, acttok::index{7}};
@@ -95,5 +96,4 @@ TEST_CASE("files: a directory with the three files is a tokenizer") {
   CHECK(hf::tokenizer_json_text(loaded.codec) == hf::tokenizer_json_text(codec));
   CHECK_THROWS_WITH_AS(hf::write_directory(dir, codec, hf_fast_config{10.0, 1024, 0, {}, {}}),
                        doctest::Contains("config.min_token is 0"), invalid_input);
-  std::filesystem::remove_all(dir);
 }

@@ -141,7 +141,7 @@ TEST_CASE("write_csv refuses data the format cannot hold") {
                        doctest::Contains("cannot be opened for writing"), acttok::format_error);
 }
 
-TEST_CASE("the shared datasets match PROVENANCE.md and re-write byte for byte") {
+TEST_CASE("the shared datasets match PROVENANCE.md and re-write byte for byte" * acttok::test::needs_shared_data) {
   struct expected {
     const char* name;
     std::size_t episodes;
@@ -156,7 +156,7 @@ TEST_CASE("the shared datasets match PROVENANCE.md and re-write byte for byte") 
     CAPTURE(name);
     const auto file = acttok::test::shared_dataset(x.name);
     if (!file) {
-      MESSAGE("skipped: shared dataset " << name << " is absent");
+      acttok::test::skip_missing_dataset(name);
       continue;
     }
     const auto start = std::chrono::steady_clock::now();

@@ -8,7 +8,9 @@
 #include "acttok/codec/direct.hpp"
 #include "acttok/codec/passthrough.hpp"
 #include "acttok/codec/residual_vq.hpp"
+#include "acttok/io/csv.hpp"
 #include "acttok/normalize/quantile.hpp"
+#include "acttok/paradigms.hpp"
 #include "acttok/quantize/identity.hpp"
 #include "acttok/quantize/standardize.hpp"
 #include "acttok/quantize/uniform_bins.hpp"
@@ -18,56 +20,20 @@
 #include "acttok/transform/identity.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <optional>
 #include <random>
-#include <sstream>
 #include <string>
 
 namespace at = acttok;
 using at::matrix_d;
 using idx = at::index;
 
-using binning_t = at::tokenizer<at::quantile_normalizer, at::fixed_chunker, at::identity_transform, at::uniform_bins,
-                                at::direct>;
-using vq_t = at::tokenizer<at::quantile_normalizer, at::fixed_chunker, at::identity_transform, at::identity_quantizer,
-                           at::residual_vq>;
-using fourier_t = at::tokenizer<at::quantile_normalizer, at::fixed_chunker, at::dct2, at::standardize, at::passthrough>;
-using beast_t = at::tokenizer<at::quantile_normalizer, at::fixed_chunker, at::bspline, at::uniform_bins, at::direct>;
-
 namespace {
-/// The shared CSV (header episode,t,a0..; episodes contiguous) as episodes, or nullopt when absent.
+/// A shared dataset's episodes, or nullopt when absent.
 std::optional<at::dataset<double>> load_actions(const std::string& name) {
   const auto path = at::test::shared_dataset(name);
   if (!path) return std::nullopt;
-  std::ifstream in(*path);
-  std::string line;
-  std::getline(in, line);
-  at::dataset<double> data;
-  std::vector<std::vector<double>> rows;
-  long current = -1;
-  const auto flush = [&] {
-    if (rows.empty()) return;
-    matrix_d ep(static_cast<idx>(rows.size()), static_cast<idx>(rows[0].size()));
-    for (std::size_t r = 0; r < rows.size(); ++r)
-      for (std::size_t c = 0; c < rows[r].size(); ++c) ep(static_cast<idx>(r), static_cast<idx>(c)) = rows[r][c];
-    data.push_back(std::move(ep));
-    rows.clear();
-  };
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::string field;
-    std::getline(ss, field, ',');
-    const long episode = std::stol(field);
-    std::getline(ss, field, ',');  // t
-    std::vector<double> row;
-    while (std::getline(ss, field, ',')) row.push_back(std::stod(field));
-    if (episode != current) flush();
-    current = episode;
-    rows.push_back(std::move(row));
-  }
-  flush();
-  return data;
+  return at::read_csv(*path).episodes;
 }
 
 /// Smooth synthetic episodes (sums of slow sines), D = 3.
@@ -109,12 +75,13 @@ Tok reloaded(const Tok& t) {
 }
 }  // namespace
 
-TEST_CASE("binning (OpenVLA): one step, ids from the end of a Llama-2 vocabulary, bounded error, strict decode") {
+TEST_CASE("binning (OpenVLA): one step, ids from the end of a Llama-2 vocabulary, bounded error, strict decode" *
+          at::test::needs_shared_data) {
   const auto real = load_actions("pusht");
-  if (!real) MESSAGE("skipped real data: pusht actions.csv absent; using synthetic episodes");
+  if (!real) at::test::skip_missing_dataset("pusht");  // the case then runs on synthetic episodes
   const auto data = real ? *real : smooth_episodes(20, 80, 1);
   // OpenVLA's BOUNDS_Q99 normalization clips, so every normalized value has a bin.
-  binning_t tok(at::quantile_normalizer({.clip = true}), at::fixed_chunker(1, 1), at::identity_transform{},
+  at::binning tok(at::quantile_normalizer({.clip = true}), at::fixed_chunker(1, 1), at::identity_transform{},
                 at::uniform_bins{}, at::direct::openvla(32000));
   tok.fit(data);
   CHECK(tok.vocab_size() == 32000);
@@ -147,20 +114,21 @@ TEST_CASE("binning (OpenVLA): one step, ids from the end of a Llama-2 vocabulary
   const matrix_d clipped = tok.decode(bad, ref);
   const matrix_d top = tok.decode(std::vector<at::token_id>{31900, 31744}, ref);  // 17 clips to symbol 256 → id 31744
   CHECK(clipped == top);
-  const binning_t back = reloaded(tok);
+  const at::binning back = reloaded(tok);
   const matrix_d step = data[5].topRows(1);
   CHECK(back.encode(step) == tok.encode(step));
 }
 
-TEST_CASE("vq: residual VQ over flattened chunks; error falls with layers on real chunks; save/load") {
+TEST_CASE("vq: residual VQ over flattened chunks; error falls with layers on real chunks; save/load" *
+          at::test::needs_shared_data) {
   const auto real = load_actions("pusht");
-  if (!real) MESSAGE("skipped real data: pusht actions.csv absent; using synthetic episodes");
+  if (!real) at::test::skip_missing_dataset("pusht");  // the case then runs on synthetic episodes
   const auto data = real ? *real : smooth_episodes(40, 100, 2);
   at::residual_vq::options o;
   o.layers = 4;
   o.codes = 64;
   o.iterations = 20;
-  vq_t tok(at::quantile_normalizer{}, at::fixed_chunker(8, 4), at::identity_transform{}, at::identity_quantizer{},
+  at::vq tok(at::quantile_normalizer{}, at::fixed_chunker(8, 4), at::identity_transform{}, at::identity_quantizer{},
            at::residual_vq(o));
   tok.fit(data);
   const auto& mse = tok.codec().layer_mse();
@@ -176,14 +144,14 @@ TEST_CASE("vq: residual VQ over flattened chunks; error falls with layers on rea
   CHECK(back.cols() == data[0].cols());
   const auto r = tok.try_decode(std::vector<at::token_id>{code[0], code[1]});
   CHECK(r.reason().find("got 2 tokens but the code has one per layer, 4") != std::string::npos);
-  const vq_t loaded = reloaded(tok);
+  const at::vq loaded = reloaded(tok);
   CHECK(loaded.encode(chunks[0]) == code);
   CHECK(loaded.decode(code) == back);
 }
 
 TEST_CASE("fourier_flow: K standardized DCT coefficients per dimension, rendered at any rate") {
   const auto data = smooth_episodes(30, 120, 3);
-  fourier_t tok(at::quantile_normalizer{}, at::fixed_chunker(16, 8), at::dct2(6, 16), at::standardize{},
+  at::fourier_flow tok(at::quantile_normalizer{}, at::fixed_chunker(16, 8), at::dct2(6, 16), at::standardize{},
                 at::passthrough{});
   tok.fit(data);
   REQUIRE(tok.quantizer().fitted());
@@ -204,19 +172,20 @@ TEST_CASE("fourier_flow: K standardized DCT coefficients per dimension, rendered
   std::vector<double> bad = code;
   bad[5] = std::nan("");
   CHECK(tok.try_decode(bad, at16).reason().find("value nan at position 5 is not finite") != std::string::npos);
-  const fourier_t loaded = reloaded(tok);
+  const at::fourier_flow loaded = reloaded(tok);
   CHECK(loaded.encode(chunks[1]) == code);
 }
 
-TEST_CASE("bspline (BEAST): N·D tokens per chunk, bins fitted on the control points, any output length") {
+TEST_CASE("bspline (BEAST): N·D tokens per chunk, bins fitted on the control points, any output length" *
+          at::test::needs_shared_data) {
   const auto real = load_actions("pusht");
-  if (!real) MESSAGE("skipped real data: pusht actions.csv absent; using synthetic episodes");
+  if (!real) at::test::skip_missing_dataset("pusht");  // the case then runs on synthetic episodes
   const auto data = real ? *real : smooth_episodes(30, 120, 4);
   at::uniform_bins::options bins;
   bins.conv = at::uniform_bins::convention::plain;
   bins.bins = 256;
   bins.fit_range = true;
-  beast_t tok(at::quantile_normalizer{}, at::fixed_chunker(20, 10), at::bspline(at::bspline::options{4, 10, 0.0}),
+  at::bspline_tokenizer tok(at::quantile_normalizer{}, at::fixed_chunker(20, 10), at::bspline(at::bspline::options{4, 10, 0.0}),
               at::uniform_bins(bins), at::direct{});
   tok.fit(data);
   CHECK(tok.vocab_size() == 256);
@@ -255,7 +224,7 @@ TEST_CASE("bspline (BEAST): N·D tokens per chunk, bins fitted on the control po
   bad[3] = 256;
   CHECK(tok.try_decode(bad, o20).reason().find("token 256 at position 3 is outside the action range [0, 255]") !=
         std::string::npos);
-  const beast_t loaded = reloaded(tok);
+  const at::bspline_tokenizer loaded = reloaded(tok);
   CHECK(loaded.encode(c0) == code);
   CHECK(loaded.decode(code, o20) == normal);
 }

@@ -2,12 +2,21 @@
 // Test support: where the shared real datasets and the committed fixtures are.
 #pragma once
 
+#include "skip.hpp"
+
+#include <doctest/doctest.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <optional>
 #include <string>
 
 namespace acttok::test {
+
+/// Decorates a test case that reads the shared datasets: `TEST_CASE("..." * acttok::test::needs_shared_data)`.
+/// ctest runs these cases as their own entry (`<area>.shared_data`), reported as skipped when a dataset is absent
+/// (the case calls skip_missing_dataset; tests/CMakeLists.txt).
+inline const doctest::test_suite needs_shared_data("shared_data");
 
 /// The shared dataset directory (env ACTTOK_DATA_DIR overrides the configured ../shared/data), if it exists.
 inline std::optional<std::filesystem::path> shared_data_dir() {
@@ -24,6 +33,11 @@ inline std::optional<std::filesystem::path> shared_dataset(const std::string& na
   auto file = *dir / name / "actions.csv";
   if (std::filesystem::is_regular_file(file)) return file;
   return std::nullopt;
+}
+
+/// Reports a shared dataset as absent (skip: the run then exits as skipped unless a check failed).
+inline void skip_missing_dataset(const std::string& name) {
+  skip("shared dataset " + name + " is absent (set ACTTOK_DATA_DIR to the directory of the shared datasets)");
 }
 
 /// The four shared datasets, by folder name.

@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include "../support/int_codec.hpp"
+#include "../support/files.hpp"
 #include "../support/walks.hpp"
 #include "acttok/chunk/fixed.hpp"
 #include "acttok/normalize/quantile.hpp"
@@ -128,8 +129,8 @@ TEST_CASE("reference and relaxed decode modes are explicit and reproduce their r
 TEST_CASE("save and load: identical encodes and decodes, byte-identical files, damage detected") {
   const auto data = acttok::test::walks(6, 60, 3, 7);
   const tok_t t = fitted();
-  const auto dir = std::filesystem::temp_directory_path() / "acttok_tokenizer_test";
-  std::filesystem::create_directories(dir);
+  const acttok::test::scratch_dir scratch("tokenizer_test");
+  const auto& dir = scratch.path;
   const auto path = dir / "tok.json";
   t.save(path);
   const tok_t u = tok_t::load(path);
@@ -162,5 +163,4 @@ TEST_CASE("save and load: identical encodes and decodes, byte-identical files, d
   CHECK_THROWS_WITH_AS((void)tok_t::from_json(j),
                        "tokenizer::load: version 2 is not supported (this build reads version 1)", acttok::format_error);
   CHECK_THROWS_WITH_AS((void)tok_t::load(dir / "missing.json"), doctest::Contains("cannot open"), acttok::format_error);
-  std::filesystem::remove_all(dir);
 }

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// acttok: what the chunker's window counter needs of one DCT-II length (Laplacian eigenvalues, folded basis, energy floors).
+// acttok: what the window counter needs of one DCT-II length (Laplacian eigenvalues, folded basis, energy floors).
 #pragma once
 
 #include "acttok/core/types.hpp"

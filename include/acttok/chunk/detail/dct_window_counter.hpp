@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// acttok: the chunker's window counter: exact non-zero counts of round(γ·DCT-II) for many windows at once, and their energy bounds.
+// acttok: the Stable-FAST window counter (exact non-zero counts of round(γ·DCT-II) of many windows; energy bounds).
 #pragma once
 
 #include "acttok/chunk/detail/dct_length_geometry.hpp"

@@ -2,10 +2,14 @@
 // acttok: byte-pair-encoding engine over integer ids: HF-exact training (fast) and rank-ordered encoding.
 #pragma once
 
-#include "acttok/codec/detail/bpe_model.hpp"
-#include "acttok/codec/detail/bpe_trainer.hpp"
-#include "acttok/codec/detail/bpe_trainer_lists.hpp"
+// In the order the pieces depend on one another (the compiler then sees the definitions in the same order wherever
+// the engine is included).
+#include "acttok/codec/detail/bpe_memory.hpp"
+#include "acttok/codec/detail/bpe_pair_table.hpp"
 #include "acttok/codec/detail/bpe_vocab.hpp"
+#include "acttok/codec/detail/bpe_model.hpp"
+#include "acttok/codec/detail/bpe_trainer_lists.hpp"
+#include "acttok/codec/detail/bpe_trainer.hpp"
 #include "acttok/core/types.hpp"
 
 #include <algorithm>

@@ -57,7 +57,7 @@ struct fit_options {
 /// and back. Flattening between Q and C is row-major over [R, D] (FAST's order: all dimensions' frequency 0 first).
 /// Decoding a variable-length code infers H from the symbol count; a count that is not a multiple of D is a
 /// decode_error, never a silent reshape.
-/// @see DESIGN.md "One interface"; Pertsch et al. 2025 (FAST)
+/// @see docs/architecture.md; Pertsch et al. 2025 (FAST)
 template <Normalizer N, Chunker K, Transform T, Quantizer Q, Codec C>
 class tokenizer {
   static_assert(std::same_as<typename Q::symbol_type, typename C::symbol_type>,
@@ -179,6 +179,19 @@ class tokenizer {
   [[nodiscard]] complexity_measure measure() const noexcept { return complexity_measure{this}; }
 
   // ---- encoding -----------------------------------------------------------------------------------------------
+
+  /// Symbols of a raw chunk outside the range the quantizer was fitted on (its alphabet or bin range): what the
+  /// quantizer's saturate option clamps and its error option refuses. 0 for quantizers without a fitted range.
+  /// @throws invalid_input if not fitted, on wrong D, no rows or non-finite values
+  [[nodiscard]] index out_of_range_symbols(const Eigen::Ref<const matrix_d>& chunk) const {
+    check_chunk(chunk, "tokenizer::out_of_range_symbols");
+    if constexpr (OutOfRangeCountingQuantizer<Q>) {
+      const matrix_d coeffs = transform_.forward(normalizer_.normalize(chunk));
+      return quantizer_.template count_out_of_range<double>(coeffs);
+    } else {
+      return 0;
+    }
+  }
 
   /// Encodes one raw H×D chunk (any H >= 1) in its own precision.
   /// @throws invalid_input if not fitted, on wrong D, no rows, non-finite values, or symbols the codec cannot take

@@ -12,6 +12,7 @@ namespace acttok::detail {
 
 /// Checks a dataset before fitting: non-empty, every episode non-empty with the same D, all values finite.
 /// @returns D
+template <class = void>
 inline index check_dataset(const dataset<double>& data, std::string_view where) {
   if (data.empty()) raise<invalid_input>(where, ": the dataset has no episodes, expected at least 1");
   const index d = data.front().cols();

@@ -50,4 +50,10 @@ concept NonzeroCountingQuantizer = requires(const Q q, const matrix_d& x) {
   { q.template count_nonzero<double>(x) } -> std::convertible_to<index>;
 };
 
+/// A quantizer that says how many values fall outside the range it was fitted on (saturated encodes count them).
+template <class Q>
+concept OutOfRangeCountingQuantizer = requires(const Q q, const matrix_d& x) {
+  { q.template count_out_of_range<double>(x) } -> std::convertible_to<index>;
+};
+
 }  // namespace acttok

@@ -181,7 +181,7 @@ class bpe_model {
     // A pair without a merge (rank npos) makes pos a list of its own: no level, no bit, and no store shared with
     // other such positions (a common sink list would chain every insertion through memory). The helpers are forced
     // inline: out of line (GCC's choice for insert, called three times) the captured counters and pointers live on
-    // the stack and every call reloads them (7-14% of encode, A/B).
+    // the stack and every call reloads them (7-14% of encode).
     const auto insert = [&](std::uint32_t pos, std::uint32_t rank) ACTTOK_INLINE_LAMBDA {
       const bool merges_here = rank < sink;
       const std::uint32_t w = merges_here ? rank >> 6 : spare_word;

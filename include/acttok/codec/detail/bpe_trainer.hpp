@@ -477,7 +477,7 @@ class bpe_trainer {
     if (q == none) return;  // an untracked pair (over the length limit): its count is never read
     pair_state& qs = pairs_[q];
     qs.count -= c;
-    // No compaction here: a loss never grows the list, and compacting lists that only shrink was a tenth of the
+    // No compaction here: a loss never grows the list, and compacting lists that only shrink costs a tenth of the
     // training time (a scan of scattered nodes). Their stale positions go when the pair is merged (apply), or when
     // it gains again (gain), so the memory stays bounded by the positions ever listed.
     --qs.where.live;

@@ -14,6 +14,7 @@
 namespace acttok::detail {
 
 /// Reads a JSON array of doubles of length `n` (or any length when n < 0).
+template <class = void>
 inline std::vector<double> get_vector(const json& j, std::string_view where, std::string_view field, index n) {
   auto v = get_field<std::vector<double>>(j, where, field);
   if (n >= 0 && static_cast<index>(v.size()) != n)
@@ -49,6 +50,7 @@ matrix<S> affine_forward(const Eigen::Ref<const matrix<S>>& x, const std::vector
 }
 
 /// x = y * scale + shift per column (double).
+template <class = void>
 inline matrix_d affine_inverse(const Eigen::Ref<const matrix_d>& y, const std::vector<double>& shift,
                                const std::vector<double>& scale) {
   matrix_d x(y.rows(), y.cols());

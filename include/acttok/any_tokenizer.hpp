@@ -4,8 +4,10 @@
 
 #include "acttok/hf.hpp"
 #include "acttok/paradigms.hpp"
+#include "acttok/runtime/constrained.hpp"
 
 #include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -23,6 +25,33 @@ struct paradigm_options {
   std::int64_t vocab_size = 1024; ///< BPE vocabulary (fast, stable-fast)
   double scale = 10.0;            ///< γ (fast, stable-fast)
 };
+
+namespace detail {
+/// The codec automaton of a tokenizer, built on first use (thread-safe); a copy starts empty (it may be refitted).
+class automaton_cache {
+ public:
+  automaton_cache() = default;
+  automaton_cache(const automaton_cache&) {}
+  automaton_cache& operator=(const automaton_cache&) {
+    reset();
+    return *this;
+  }
+  template <class Tok>
+  [[nodiscard]] std::shared_ptr<const code_automaton> get(const Tok& tok) const {
+    const std::lock_guard lock(mutex_);
+    if (!value_) value_ = make_code_automaton(tok);
+    return value_;
+  }
+  void reset() {
+    const std::lock_guard lock(mutex_);
+    value_.reset();
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  mutable std::shared_ptr<const code_automaton> value_;
+};
+}  // namespace detail
 
 /// Any tokenizer<...> behind one run-time interface. Copyable (deep copy), const methods are thread-safe like the
 /// wrapped tokenizer's.
@@ -68,6 +97,42 @@ class any_tokenizer {
   /// Non-zero quantized coefficients of a normalized chunk (Stable-FAST's complexity).
   [[nodiscard]] index complexity(const matrix_d& normalized_chunk) const { return self_->complexity(normalized_chunk); }
   [[nodiscard]] json to_json() const { return self_->to_json(); }
+
+  // ---- constrained decoding (discrete paradigms) ---------------------------------------------------------------
+
+  /// The next-token constraint for chunks of horizon H and dimension D (defaults: make_symbol_target's — the
+  /// chunker's lengths and the fitted D). The codec tables are built on first use and shared by every copy until
+  /// the next fit; this call then allocates nothing.
+  /// @throws invalid_input  for a continuous paradigm, an unfitted tokenizer, or a shape no code can have
+  [[nodiscard]] code_constraint constraint(std::optional<index> horizon = std::nullopt,
+                                           std::optional<index> dims = std::nullopt) const {
+    return self_->constraint(horizon, dims);
+  }
+  /// Fills `mask` (vocab_size() entries, or + 1 for the end; see code_constraint) with the ids allowed after
+  /// `prefix`. @throws decode_error  when `prefix` itself is not allowed (naming the token and position)
+  mask_summary allowed_next(std::span<const token_id> prefix, std::optional<index> horizon, std::optional<index> dims,
+                            std::span<bool> mask) const {
+    return constraint(horizon, dims).allowed_next(prefix, mask);
+  }
+  mask_summary allowed_next(std::span<const token_id> prefix, std::optional<index> horizon, std::optional<index> dims,
+                            std::span<float> mask) const {
+    return constraint(horizon, dims).allowed_next(prefix, mask);
+  }
+  mask_summary allowed_next(std::span<const token_id> prefix, std::optional<index> horizon, std::optional<index> dims,
+                            std::span<std::uint64_t> bits) const {
+    return constraint(horizon, dims).allowed_next(prefix, bits);
+  }
+  /// Whether `code` is a whole chunk with nothing allowed after it (only the end).
+  [[nodiscard]] bool is_complete(std::span<const token_id> code, std::optional<index> horizon = std::nullopt,
+                                 std::optional<index> dims = std::nullopt) const {
+    return constraint(horizon, dims).is_complete(code);
+  }
+  /// An incremental sampler over an empty code (constraint(horizon, dims).start()).
+  [[nodiscard]] constraint_state start_constrained(std::optional<index> horizon = std::nullopt,
+                                                   std::optional<index> dims = std::nullopt) const {
+    return constraint(horizon, dims).start();
+  }
+
   void save(const std::filesystem::path& path) const { self_->save(path); }
 
   /// The wrapped tokenizer, if it is a Tok (nullptr otherwise).
@@ -101,6 +166,7 @@ class any_tokenizer {
     [[nodiscard]] virtual index complexity(const matrix_d&) const = 0;
     [[nodiscard]] virtual json to_json() const = 0;
     virtual void save(const std::filesystem::path&) const = 0;
+    [[nodiscard]] virtual code_constraint constraint(std::optional<index>, std::optional<index>) const = 0;
     std::string name;
   };
 
@@ -117,7 +183,10 @@ class any_tokenizer {
       else return 0;
     }
     index max_length() const override { return tok.chunker().max_length(); }
-    void fit(const dataset<double>& d, const fit_options& o) override { tok.fit(d, o); }
+    void fit(const dataset<double>& d, const fit_options& o) override {
+      tok.fit(d, o);
+      automaton.reset();
+    }
     std::vector<window> windows(const matrix_d& e) const override { return tok.windows(e); }
     std::vector<matrix_d> chunk(const matrix_d& e) const override { return tok.chunk(e); }
     any_code encode(const matrix_d& c) const override { return tok.encode(c); }
@@ -133,7 +202,18 @@ class any_tokenizer {
     index complexity(const matrix_d& c) const override { return tok.complexity(c); }
     json to_json() const override { return tok.to_json(); }
     void save(const std::filesystem::path& p) const override { tok.save(p); }
+    code_constraint constraint(std::optional<index> horizon, std::optional<index> dims) const override {
+      constexpr std::string_view where = "any_tokenizer::constraint";
+      if constexpr (detail::constrainable<Tok>) {
+        const symbol_target target = make_symbol_target(tok, horizon, dims, where);
+        return code_constraint(automaton.get(tok), target, where);
+      } else {
+        detail::raise<invalid_input>(where, ": the ", name, " tokenizer has a continuous code; there are no tokens "
+                                     "to constrain");
+      }
+    }
     Tok tok;
+    detail::automaton_cache automaton;
   };
 
   concept_t& own() {  // copy-on-write: copies of an any_tokenizer never see each other's fits

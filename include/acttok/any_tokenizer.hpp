@@ -92,6 +92,10 @@ class any_tokenizer {
   [[nodiscard]] matrix_d decode(const any_code& code, const decode_options& opt = {}) const {
     return try_decode(code, opt).value();
   }
+  /// try_decode and what happened (tokenizer::decode_with_report).
+  [[nodiscard]] decoded decode_with_report(const any_code& code, const decode_options& opt = {}) const {
+    return self_->decode_with_report(code, opt);
+  }
   /// Raw actions → the normalized space the tokenizer works in (where the comparison measures errors).
   [[nodiscard]] matrix_d normalize(const matrix_d& x) const { return self_->normalize(x); }
   /// Non-zero quantized coefficients of a normalized chunk (Stable-FAST's complexity).
@@ -162,6 +166,7 @@ class any_tokenizer {
     [[nodiscard]] virtual std::vector<matrix_d> chunk(const matrix_d&) const = 0;
     [[nodiscard]] virtual any_code encode(const matrix_d&) const = 0;
     [[nodiscard]] virtual result<matrix_d> try_decode(const any_code&, const decode_options&) const = 0;
+    [[nodiscard]] virtual decoded decode_with_report(const any_code&, const decode_options&) const = 0;
     [[nodiscard]] virtual matrix_d normalize(const matrix_d&) const = 0;
     [[nodiscard]] virtual index complexity(const matrix_d&) const = 0;
     [[nodiscard]] virtual json to_json() const = 0;
@@ -192,11 +197,26 @@ class any_tokenizer {
     any_code encode(const matrix_d& c) const override { return tok.encode(c); }
     result<matrix_d> try_decode(const any_code& code, const decode_options& o) const override {
       const auto* v = std::get_if<std::vector<value>>(&code);
-      if (v == nullptr)
-        return fail("any_tokenizer::decode: a ", std::same_as<value, token_id> ? "continuous" : "discrete",
-                    " code was given to the ", name, " tokenizer, which expects ",
-                    std::same_as<value, token_id> ? "token ids" : "real values");
+      if (v == nullptr) return wrong_kind();
       return tok.try_decode(*v, o);
+    }
+    decoded decode_with_report(const any_code& code, const decode_options& o) const override {
+      const auto* v = std::get_if<std::vector<value>>(&code);
+      if (v == nullptr) {
+        result<matrix_d> r = wrong_kind();
+        decode_report rep;
+        rep.outcome = decode_outcome::failed;
+        rep.reason = decode_reason::unusable;
+        rep.code_length = size(code);
+        rep.message = r.reason();
+        return decoded{std::move(r), std::move(rep)};
+      }
+      return tok.decode_with_report(*v, o);
+    }
+    failure wrong_kind() const {
+      return fail_as(decode_reason::unusable, "any_tokenizer::decode: a ",
+                     std::same_as<value, token_id> ? "continuous" : "discrete", " code was given to the ", name,
+                     " tokenizer, which expects ", std::same_as<value, token_id> ? "token ids" : "real values");
     }
     matrix_d normalize(const matrix_d& x) const override { return tok.normalizer().normalize(x); }
     index complexity(const matrix_d& c) const override { return tok.complexity(c); }

@@ -6,6 +6,7 @@
 #include "acttok/chunk/fixed.hpp"
 #include "acttok/codec/concepts.hpp"
 #include "acttok/core/checksum.hpp"
+#include "acttok/core/decode_report.hpp"
 #include "acttok/core/error.hpp"
 #include "acttok/core/file.hpp"
 #include "acttok/core/parallel.hpp"
@@ -32,6 +33,7 @@ enum class decode_mode {
   strict,     ///< default: any problem is a decode_error (try_decode: a failure with the reason)
   reference,  ///< the reference FAST: lenient codec decode, and a wrong length gives all-zero coefficients
   relaxed,    ///< lerobot's relaxed decoding: lenient codec decode, coefficients truncated or zero-padded to H·D
+  hold,       ///< a runtime's recovery: strict, and on any problem the previous chunk's last good action repeated
 };
 
 /// Options of decode / try_decode.
@@ -45,6 +47,9 @@ struct decode_options {
   /// Action dimension D for a tokenizer that accepts any D (an imported Hugging Face FAST with action_dim null).
   std::optional<index> dims;
   decode_mode mode = decode_mode::strict;
+  /// hold: the last good action of the previous chunk (raw action space, D finite values), repeated in place of a
+  /// chunk that does not decode. Required in hold mode.
+  std::vector<double> hold_action;
 };
 
 /// Options of fit.
@@ -204,39 +209,82 @@ class tokenizer {
   /// Decodes a code into raw actions, or says why it cannot. Never throws on bad code (model output is untrusted);
   /// throws invalid_input only for bad options (e.g. a render length the transform cannot produce).
   [[nodiscard]] result<matrix_d> try_decode(std::span<const code_value> input, const decode_options& opt = {}) const {
-    if (!fitted_) return fail("tokenizer::decode: the tokenizer is not fitted (call fit or load first)");
+    return decode_with_report(input, opt).actions;
+  }
+
+  /// try_decode, and what happened: the outcome (exact, repaired, zeros, truncated, padded, held, failed), the code
+  /// of the first problem found (decode_reason), the symbols found and expected, and the message. The actions are
+  /// try_decode's. Modes (decode_options::mode):
+  /// - strict: any problem is a failure (outcome failed);
+  /// - reference: strict codec decode, else the codec's lenient one (repaired); a wrong count gives zeros;
+  /// - relaxed: the same, then the symbols truncated or zero-padded to rows_for(H)·D (truncated, padded);
+  /// - hold: strict, and on any problem the previous chunk's last good action (decode_options::hold_action)
+  ///   repeated for render_length, else horizon, else the chunker's max_length() rows (held).
+  /// @throws invalid_input  for bad options (hold without a finite hold_action of D values; a bad render length)
+  [[nodiscard]] decoded decode_with_report(std::span<const code_value> input, const decode_options& opt = {}) const {
+    decode_report rep;
+    rep.code_length = input.size();
+    const auto finish = [&rep](result<matrix_d> r, decode_outcome outcome) {
+      rep.outcome = r ? outcome : decode_outcome::failed;
+      if (!r) note(rep, r.kind(), r.reason());
+      return decoded{std::move(r), std::move(rep)};
+    };
+    if (!fitted_)
+      return finish(fail_as(decode_reason::unusable,
+                            "tokenizer::decode: the tokenizer is not fitted (call fit or load first)"),
+                    decode_outcome::failed);
     const index d = opt.dims.value_or(dims_);
-    if (d < 1) return fail("tokenizer::decode: the action dimension is unknown; pass decode_options::dims");
-    if (opt.mode == decode_mode::strict) {
-      auto symbols = codec_.try_decode(input);
-      if (!symbols) return failure{symbols.reason()};
-      const auto& s = symbols.value();
-      const auto count = static_cast<index>(s.size());
-      if (count == 0 || count % d != 0)
-        return fail("tokenizer::decode: the code decodes to ", count, " symbols, expected a positive multiple of D = ",
-                    d, " (", input.size(), " code values)");
-      const index rows = count / d;
-      const index natural = transform_.natural_length(rows);
-      // A code whose length does not fix the chunk (truncated DCT, B-splines) must have the fixed row count.
-      const auto expected_horizon = opt.horizon ? opt.horizon : (natural == 0 ? std::optional(default_horizon(opt))
-                                                                               : std::nullopt);
-      if (expected_horizon && rows != transform_.rows_for(*expected_horizon))
-        return fail("tokenizer::decode: the code decodes to ", rows, " coefficient rows (", count,
-                    " symbols), expected ", transform_.rows_for(*expected_horizon), " for horizon ", *expected_horizon);
-      return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d),
-                                   opt.render_length.value_or(natural > 0 ? natural : *expected_horizon));
+    if (d < 1)
+      return finish(fail_as(decode_reason::unusable,
+                            "tokenizer::decode: the action dimension is unknown; pass decode_options::dims"),
+                    decode_outcome::failed);
+    if (opt.mode == decode_mode::strict || opt.mode == decode_mode::hold) {
+      if (opt.mode == decode_mode::hold) check_hold_action(opt, d);
+      result<matrix_d> r = strict_decode(input, opt, d, rep);
+      if (r || opt.mode == decode_mode::strict) return finish(std::move(r), decode_outcome::exact);
+      note(rep, r.kind(), r.reason());
+      const index length = opt.render_length.value_or(default_horizon(opt));
+      if (length < 1)
+        detail::raise<invalid_input>("tokenizer::decode: render_length is ", length, ", expected >= 1");
+      rep.outcome = decode_outcome::held;
+      matrix_d held = Eigen::Map<const matrix_d>(opt.hold_action.data(), 1, d).replicate(length, 1);
+      return decoded{std::move(held), std::move(rep)};
     }
-    // reference / relaxed: lenient codec decode, then force the expected shape.
+    // reference / relaxed: strict codec decode, else the lenient one, then force the expected shape.
     const index h = default_horizon(opt);
     const index rows = transform_.rows_for(h);
     const auto want = static_cast<std::size_t>(rows * d);
-    auto symbols = lenient_decode(input);
+    rep.symbols_expected = static_cast<std::int64_t>(want);
     const index out_length = opt.render_length.value_or(h);
-    if (!symbols || (opt.mode == decode_mode::reference && symbols.value().size() != want))
-      return render(matrix_d::Zero(rows, d), out_length);  // the reference's zeros: any failure → zero coefficients
+    auto symbols = codec_.try_decode(input);
+    bool repaired = false;
+    if (!symbols) {
+      note(rep, symbols.kind(), symbols.reason());
+      if constexpr (requires { codec_.decode_reference(input); }) {
+        symbols = codec_.decode_reference(input);
+        repaired = static_cast<bool>(symbols);
+      }
+    }
+    if (!symbols) {  // the reference's zeros: any failure → zero coefficients
+      rep.outcome = decode_outcome::zeros;
+      return decoded{render(matrix_d::Zero(rows, d), out_length), std::move(rep)};
+    }
     auto s = std::move(symbols).value();
-    s.resize(want, symbol_type{});  // relaxed: truncate or zero-pad the symbols
-    return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d), out_length);
+    rep.symbols_found = static_cast<std::int64_t>(s.size());
+    decode_outcome outcome = repaired ? decode_outcome::repaired : decode_outcome::exact;
+    if (s.size() != want) {
+      if (rep.reason == decode_reason::none)
+        note(rep, decode_reason::wrong_length,
+             detail::concat("tokenizer::decode: the code decodes to ", s.size(), " symbols, expected ", want, " (",
+                            rows, " rows of D = ", d, " for horizon ", h, ")"));
+      if (opt.mode == decode_mode::reference) {
+        rep.outcome = decode_outcome::zeros;
+        return decoded{render(matrix_d::Zero(rows, d), out_length), std::move(rep)};
+      }
+      outcome = s.size() > want ? decode_outcome::truncated : decode_outcome::padded;
+      s.resize(want, symbol_type{});  // relaxed: truncate or zero-pad the symbols
+    }
+    return finish(dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d), out_length), outcome);
   }
 
   /// try_decode, throwing decode_error with the reason.
@@ -349,13 +397,52 @@ class tokenizer {
     return codec_.encode(std::span<const symbol_type>(symbols.data(), static_cast<std::size_t>(symbols.size())));
   }
 
-  [[nodiscard]] index default_horizon(const decode_options& opt) const {
-    return opt.horizon.value_or(chunker_.max_length());
+  // Strict decode: the codec's strict decode, then the count must be rows for the expected horizon (or any positive
+  // multiple of D when the code's length fixes the chunk and no horizon is given). Fills the report's counts.
+  [[nodiscard]] result<matrix_d> strict_decode(std::span<const code_value> input, const decode_options& opt, index d,
+                                               decode_report& rep) const {
+    // A code whose length does not fix the chunk (truncated DCT, B-splines) must have the fixed row count.
+    const bool fixes_length = transform_.natural_length(1) != 0;
+    const auto expected_horizon = opt.horizon ? opt.horizon
+                                              : (fixes_length ? std::nullopt : std::optional(default_horizon(opt)));
+    if (expected_horizon) rep.symbols_expected = transform_.rows_for(*expected_horizon) * d;
+    auto symbols = codec_.try_decode(input);
+    if (!symbols) return failure{symbols.reason(), symbols.kind()};
+    const auto& s = symbols.value();
+    const auto count = static_cast<index>(s.size());
+    rep.symbols_found = count;
+    if (count == 0 || count % d != 0)
+      return fail_as(decode_reason::wrong_length, "tokenizer::decode: the code decodes to ", count,
+                     " symbols, expected a positive multiple of D = ", d, " (", input.size(), " code values)");
+    const index rows = count / d;
+    const index natural = transform_.natural_length(rows);
+    if (expected_horizon && rows != transform_.rows_for(*expected_horizon))
+      return fail_as(decode_reason::wrong_length, "tokenizer::decode: the code decodes to ", rows,
+                     " coefficient rows (", count, " symbols), expected ", transform_.rows_for(*expected_horizon),
+                     " for horizon ", *expected_horizon);
+    return dequantize_and_render(Eigen::Map<const matrix<symbol_type>>(s.data(), rows, d),
+                                 opt.render_length.value_or(natural > 0 ? natural : *expected_horizon));
   }
 
-  [[nodiscard]] result<std::vector<symbol_type>> lenient_decode(std::span<const code_value> input) const {
-    if constexpr (requires { codec_.decode_reference(input); }) return codec_.decode_reference(input);
-    else return codec_.try_decode(input);
+  static void note(decode_report& rep, decode_reason kind, std::string message) {
+    if (rep.reason != decode_reason::none) return;  // the first problem is the one reported
+    rep.reason = kind;
+    rep.message = std::move(message);
+  }
+
+  static void check_hold_action(const decode_options& opt, index d) {
+    if (static_cast<index>(opt.hold_action.size()) != d)
+      detail::raise<invalid_input>("tokenizer::decode: decode_mode::hold needs decode_options::hold_action, the last "
+                                   "good action of the previous chunk: it has ",
+                                   opt.hold_action.size(), " values, expected D = ", d);
+    for (std::size_t i = 0; i < opt.hold_action.size(); ++i)
+      if (!std::isfinite(opt.hold_action[i]))
+        detail::raise<invalid_input>("tokenizer::decode: decode_options::hold_action[", i, "] is ",
+                                     opt.hold_action[i], ", expected a finite value");
+  }
+
+  [[nodiscard]] index default_horizon(const decode_options& opt) const {
+    return opt.horizon.value_or(chunker_.max_length());
   }
 
   [[nodiscard]] matrix_d render(const matrix_d& coeffs, index length) const {
@@ -370,13 +457,13 @@ class tokenizer {
     try {
       coeffs = quantizer_.dequantize(symbols);
     } catch (const decode_error& e) {
-      return failure{e.what()};
+      return failure{e.what(), decode_reason::invalid_symbol};
     }
     matrix_d actions = render(coeffs, length);
     // Finite but huge code values (a model's output is untrusted) can overflow the inverse transform or the
     // denormalization: never hand back infinite actions as if they were a trajectory.
     if (const auto at = detail::first_non_finite(actions)) [[unlikely]]
-      return fail("tokenizer::decode: the code renders to a non-finite action (", actions(at->first, at->second),
+      return fail_as(decode_reason::non_finite, "tokenizer::decode: the code renders to a non-finite action (", actions(at->first, at->second),
                   " at row ", at->first, ", dim ", at->second,
                   "): its values are beyond what the transform and normalizer can represent");
     return actions;

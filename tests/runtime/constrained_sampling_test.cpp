@@ -4,6 +4,7 @@
 #include "acttok/any_tokenizer.hpp"
 #include "acttok/data/synthetic.hpp"
 #include "acttok/runtime/constrained.hpp"
+#include "runtime_support.hpp"
 
 #include <doctest/doctest.h>
 
@@ -17,29 +18,10 @@
 #include <vector>
 
 using namespace acttok;
+using acttok::test::bool_mask;
+using acttok::test::small_data;
 
 namespace {
-
-struct bool_mask {
-  explicit bool_mask(std::int64_t n) : data(new bool[std::size_t(n)]()), size(std::size_t(n)) {}
-  std::unique_ptr<bool[]> data;
-  std::size_t size;
-  [[nodiscard]] std::span<bool> span() const { return {data.get(), size}; }
-};
-
-// Three dimensions of the synthetic 7-D data, within about [-1, 1] (the Hugging Face FAST has no normalizer).
-const dataset<double>& small_data() {
-  static const dataset<double> data = [] {
-    synthetic_options so;
-    so.episodes = 6;
-    so.min_length = 60;
-    so.max_length = 90;
-    dataset<double> out;
-    for (const auto& e : generate_synthetic(so).episodes) out.push_back((e.leftCols(3).array() * 0.5).matrix());
-    return out;
-  }();
-  return data;
-}
 
 any_tokenizer fitted(std::string_view name) {
   auto tok = [&]() -> any_tokenizer {

@@ -6,6 +6,7 @@
 #include "acttok/codec/constraint/hf_bpe.hpp"
 #include "acttok/codec/constraint/residual_vq.hpp"
 #include "acttok/runtime/constrained.hpp"
+#include "runtime_support.hpp"
 
 #include <doctest/doctest.h>
 
@@ -19,19 +20,12 @@
 #include <vector>
 
 using namespace acttok;
+using acttok::test::bool_mask;
 
 namespace {
 
 using code = std::vector<token_id>;
 
-// A bool mask (std::vector<bool> has no contiguous storage).
-struct bool_mask {
-  explicit bool_mask(std::int64_t n) : data(new bool[std::size_t(n)]()), size(std::size_t(n)) {}
-  std::unique_ptr<bool[]> data;
-  std::size_t size;
-  [[nodiscard]] std::span<bool> span() const { return {data.get(), size}; }
-  bool operator[](std::int64_t i) const { return data[std::size_t(i)]; }
-};
 using oracle = std::function<std::optional<std::int64_t>(const code&)>;  // strict decode: symbol count, or none
 
 // Every sequence of at most `max_tokens` ids of [0, v) that the oracle accepts with a count in the target.

@@ -101,7 +101,7 @@ class direct {
   /// One symbol per id; never throws. Failure: unfitted, or an id outside [first_id(), last_id()] (unless
   /// clipping, which maps every id like the reference).
   [[nodiscard]] result<std::vector<symbol>> try_decode(std::span<const token_id> ids) const {
-    if (!opt_.alphabet) return fail("direct::decode: not fitted (no alphabet)");
+    if (!opt_.alphabet) return fail_as(decode_reason::unusable, "direct::decode: not fitted (no alphabet)");
     const symbol_range a = *opt_.alphabet;
     const std::int64_t first = first_id();
     const std::int64_t last = last_id();
@@ -109,7 +109,7 @@ class direct {
     for (std::size_t i = 0; i < ids.size(); ++i) {
       const std::int64_t id = ids[i];
       if (!opt_.clip_out_of_range && (id < first || id > last))
-        return fail("direct::decode: token ", id, " at position ", i, " is outside the action range [", first, ", ",
+        return fail_as(decode_reason::invalid_token, "direct::decode: token ", id, " at position ", i, " is outside the action range [", first, ", ",
                     last, "]");
       // 64-bit: with clipping any int32 id is accepted, and V − 1 − id must not overflow.
       std::int64_t s = std::int64_t{a.lo} + id_rule().raw(id);

@@ -223,7 +223,7 @@ class hf_bpe {
     for (std::size_t i = 0; i < code.size(); ++i) {
       const token_id id = code[i];
       if (id < 0 || std::size_t(id) >= present_.size() || !present_[std::size_t(id)])
-        return fail("hf_bpe::try_decode: token id ", id, " at position ", i, " is outside the vocabulary (ids [0, ",
+        return fail_as(decode_reason::invalid_token, "hf_bpe::try_decode: token id ", id, " at position ", i, " is outside the vocabulary (ids [0, ",
                     present_.size(), ")", (id >= 0 && std::size_t(id) < present_.size() ? ", this id is unused" : ""),
                     ")");
       bytes += token_bytes(id);
@@ -231,7 +231,7 @@ class hf_bpe {
     std::vector<char32_t> text;
     const std::size_t bad = hf::decode_utf8(bytes, text);
     if (bad != std::string_view::npos)
-      return fail("hf_bpe::try_decode: the decoded bytes are not valid UTF-8 at byte offset ", bad, " (byte 0x",
+      return fail_as(decode_reason::invalid_utf8, "hf_bpe::try_decode: the decoded bytes are not valid UTF-8 at byte offset ", bad, " (byte 0x",
                   hex(std::uint8_t(bytes[bad])), ", ", bytes.size(), " bytes in all)");
     return to_symbols(text, "hf_bpe::try_decode");
   }
@@ -244,7 +244,7 @@ class hf_bpe {
     for (std::size_t i = 0; i < code.size(); ++i) {
       const token_id id = code[i];
       if (id < 0)
-        return fail("hf_bpe::decode_reference: token id ", id, " at position ", i,
+        return fail_as(decode_reason::invalid_token, "hf_bpe::decode_reference: token id ", id, " at position ", i,
                     " is negative (the reference raises OverflowError)");
       if (std::size_t(id) >= present_.size() || !present_[std::size_t(id)]) continue;  // filter_map(id_to_token)
       bytes += token_bytes(id);
@@ -426,7 +426,7 @@ class hf_bpe {
     for (std::size_t i = 0; i < text.size(); ++i) {
       const std::int64_t v = std::int64_t(text[i]) + min_token_;
       if (v > std::numeric_limits<symbol>::max())
-        return fail(where, ": decoded code point ", std::uint32_t(text[i]), " at position ", i, " plus min_token ",
+        return fail_as(decode_reason::invalid_symbol, where, ": decoded code point ", std::uint32_t(text[i]), " at position ", i, " plus min_token ",
                     min_token_, " is ", v, ", beyond the symbol range (int32)");
       out.push_back(symbol(v));
     }

@@ -21,10 +21,12 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <memory>
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace acttok::tool {
@@ -120,6 +122,59 @@ struct decode_cli {
   std::string tokenizer;
   std::optional<index> horizon;
   std::optional<index> dims;
+  std::string mode = "strict";
+  bool report = false;
+};
+
+decode_mode parse_decode_mode(const std::string& name) {
+  if (name == "strict") return decode_mode::strict;
+  if (name == "reference") return decode_mode::reference;
+  if (name == "relaxed") return decode_mode::relaxed;
+  if (name == "hold") return decode_mode::hold;
+  throw usage_error("decode: --mode is '" + name + "', expected strict, reference, relaxed or hold");
+}
+
+// Counts of what decode_with_report said over a file of codes.
+struct decode_tally {
+  std::size_t codes = 0;
+  std::map<std::string, std::size_t> outcomes, reasons;
+  std::map<std::pair<std::int64_t, std::int64_t>, std::size_t> lengths;  // (found, expected) of wrong lengths
+  std::map<std::string, std::size_t> first_line;                         // reason → first stdin line with it
+
+  void add(const decode_report& r, std::size_t line) {
+    ++codes;
+    ++outcomes[std::string(to_string(r.outcome))];
+    const std::string reason(to_string(r.reason));
+    ++reasons[reason];
+    first_line.emplace(reason, line);
+    if (r.reason == decode_reason::wrong_length && r.symbols_found)
+      ++lengths[{*r.symbols_found, r.symbols_expected}];
+  }
+
+  [[nodiscard]] std::string render(const std::string& mode) const {
+    const auto rate = [&](std::size_t n) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.2f%%", codes == 0 ? 0.0 : 100.0 * double(n) / double(codes));
+      return std::string(buf);
+    };
+    std::string out = "decode report: " + std::to_string(codes) + " codes, mode " + mode + "\n\n";
+    using report::align;
+    report::text_table outcome_table({"outcome", "codes", "rate"}, {align::left, align::right, align::right});
+    for (const auto& [name, n] : outcomes) outcome_table.add_row({name, std::to_string(n), rate(n)});
+    out += outcome_table.render() + "\n";
+    report::text_table reason_table({"reason", "codes", "rate", "first line"},
+                                    {align::left, align::right, align::right, align::right});
+    for (const auto& [name, n] : reasons)
+      reason_table.add_row({name, std::to_string(n), rate(n), std::to_string(first_line.at(name))});
+    out += reason_table.render();
+    if (!lengths.empty()) {
+      out += "\nwrong lengths (symbols found / expected, 0: any multiple of D):";
+      for (const auto& [fe, n] : lengths)
+        out += " " + std::to_string(fe.first) + "/" + std::to_string(fe.second) + " x" + std::to_string(n);
+      out += "\n";
+    }
+    return out;
+  }
 };
 
 void run_decode(const decode_cli& o) {
@@ -127,6 +182,7 @@ void run_decode(const decode_cli& o) {
   decode_options opt;
   opt.horizon = o.horizon;
   opt.dims = o.dims;
+  opt.mode = parse_decode_mode(o.mode);
   const index d = o.dims.value_or(tok.dims());
   if (d < 1)
     throw usage_error("decode: the tokenizer " + o.tokenizer + " accepts any action dimension; pass --dims D");
@@ -136,14 +192,27 @@ void run_decode(const decode_cli& o) {
   std::string line;
   std::size_t line_number = 0, chunk = 0;
   std::array<char, 40> buf{};
+  decode_tally tally;
   while (std::getline(std::cin, line)) {
     ++line_number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.find_first_not_of(" \t") == std::string::npos) continue;  // blank lines separate nothing
     const any_code code = code_from_json(line, line_number, tok.is_discrete());
-    auto res = tok.try_decode(code, opt);
-    if (!res) detail::raise<decode_error>("decode: stdin line ", line_number, ": ", res.reason());
-    const matrix_d& m = res.value();
+    // hold: the last good action is the previous chunk's last row; before the first good chunk there is none, so
+    // that code is decoded strictly (and counted as failed if it does not decode)
+    decode_options line_opt = opt;
+    if (opt.mode == decode_mode::hold && opt.hold_action.empty()) line_opt.mode = decode_mode::strict;
+    decoded res = tok.decode_with_report(code, line_opt);
+    if (opt.mode == decode_mode::hold && res.actions && res.report.outcome == decode_outcome::exact) {
+      const matrix_d& m = res.actions.value();
+      opt.hold_action.assign(m.row(m.rows() - 1).data(), m.row(m.rows() - 1).data() + m.cols());
+    }
+    if (o.report) {
+      tally.add(res.report, line_number);
+      continue;
+    }
+    if (!res.actions) detail::raise<decode_error>("decode: stdin line ", line_number, ": ", res.actions.reason());
+    const matrix_d& m = res.actions.value();
     for (index t = 0; t < m.rows(); ++t) {
       out += std::to_string(chunk) + "," + std::to_string(t);
       for (index c = 0; c < m.cols(); ++c) {
@@ -158,6 +227,7 @@ void run_decode(const decode_cli& o) {
       out.clear();
     }
   }
+  if (o.report) out = tally.render(o.mode);
   std::fwrite(out.data(), 1, out.size(), stdout);
   std::fflush(stdout);
 }
@@ -351,6 +421,13 @@ void add_decode_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--dims", o->dims, "Action dimension, for a tokenizer that accepts any (Hugging Face, action_dim null)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--mode", o->mode,
+                  "What to do with a code that does not decode: strict (an error), reference (zeros), relaxed "
+                  "(truncate or pad), hold (repeat the previous chunk's last action)")
+      ->capture_default_str();
+  cmd->add_flag("--report", o->report,
+                "Print the outcome and reason rates over all codes (and the wrong lengths found) instead of the CSV; "
+                "codes that do not decode are counted, not errors");
   cmd->callback([o] { run_decode(*o); });
 }
 

@@ -463,9 +463,9 @@ class tokenizer {
     // Finite but huge code values (a model's output is untrusted) can overflow the inverse transform or the
     // denormalization: never hand back infinite actions as if they were a trajectory.
     if (const auto at = detail::first_non_finite(actions)) [[unlikely]]
-      return fail_as(decode_reason::non_finite, "tokenizer::decode: the code renders to a non-finite action (", actions(at->first, at->second),
-                  " at row ", at->first, ", dim ", at->second,
-                  "): its values are beyond what the transform and normalizer can represent");
+      return fail_as(decode_reason::non_finite, "tokenizer::decode: the code renders to a non-finite action (",
+                     actions(at->first, at->second), " at row ", at->first, ", dim ", at->second,
+                     "): its values are beyond what the transform and normalizer can represent");
     return actions;
   }
 

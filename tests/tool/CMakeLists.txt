@@ -95,6 +95,15 @@ file(WRITE ${work}/unknown_id.jsonl "[99999]\n")
 acttok_tool_test(decode_unknown_id EXIT 1 ARGS decode --tokenizer ${work}/fast.json INPUT ${work}/unknown_id.jsonl
                  STDERR "^acttok: error: decode: stdin line 1: .*99999")
 set_tests_properties(tool.decode_unknown_id PROPERTIES FIXTURES_REQUIRED tool_fitted)
+# decode --report: rates per outcome and reason over a file of codes (one good, two too short, one unknown id)
+file(WRITE ${work}/mixed_codes.jsonl "[99999]\n[0]\n[0,1]\n")
+acttok_tool_test(decode_report EXIT 0 ARGS decode --tokenizer ${work}/fast.json --horizon 10 --mode relaxed --report
+                 INPUT ${work}/mixed_codes.jsonl
+                 STDOUT "decode report: 3 codes, mode relaxed.*padded +2 +66.67%.*zeros +1 +33.33%.*invalid_token +1 +33.33% +1\n.*wrong_length +2 +66.67% +2\n.*wrong lengths \\(symbols found / expected, 0: any multiple of D\\): 1/30 x1 2/30 x1")
+set_tests_properties(tool.decode_report PROPERTIES FIXTURES_REQUIRED tool_fitted)
+acttok_tool_test(decode_bad_mode EXIT 2 ARGS decode --tokenizer ${work}/fast.json --mode lenient
+                 INPUT ${work}/mixed_codes.jsonl STDERR "--mode is 'lenient', expected strict, reference, relaxed or hold")
+set_tests_properties(tool.decode_bad_mode PROPERTIES FIXTURES_REQUIRED tool_fitted)
 acttok_tool_test(encode_wrong_dims EXIT 1 ARGS encode --tokenizer ${work}/fast.json --data ${fx}/tool_small_2d.csv
                  --horizon 10 STDERR "^acttok: error: encode: .*tool_small_2d.csv has 2 action dimensions.* fitted on 3")
 set_tests_properties(tool.encode_wrong_dims PROPERTIES FIXTURES_REQUIRED tool_fitted)

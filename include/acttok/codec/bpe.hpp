@@ -115,13 +115,15 @@ class bpe {
   /// Decodes token ids to symbols. An empty code gives an empty result.
   /// @returns  the symbols, or a failure naming the first id outside [0, vocab_size()) and its position
   [[nodiscard]] result<std::vector<symbol>> try_decode(std::span<const token_id> code) const {
-    if (!alphabet_) return fail_as(decode_reason::unusable, "bpe::decode: the codec is not fitted; call fit or from_json first");
+    if (!alphabet_)
+      return fail_as(decode_reason::unusable, "bpe::decode: the codec is not fitted; call fit or from_json first");
     const std::int64_t v = model_.vocab_size();
     // validate and size in one pass, then write every expansion straight into place
     std::size_t total = 0;
     for (std::size_t i = 0; i < code.size(); ++i) {
       if (code[i] < 0 || code[i] >= v) [[unlikely]]
-        return fail_as(decode_reason::invalid_token, "bpe::decode: token ", code[i], " at position ", i, " is outside the vocabulary [0, ", v, ")");
+        return fail_as(decode_reason::invalid_token, "bpe::decode: token ", code[i], " at position ", i,
+                       " is outside the vocabulary [0, ", v, ")");
       total += model_.expansion(code[i]).size();
     }
     std::vector<symbol> out(total);

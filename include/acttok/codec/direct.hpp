@@ -109,8 +109,8 @@ class direct {
     for (std::size_t i = 0; i < ids.size(); ++i) {
       const std::int64_t id = ids[i];
       if (!opt_.clip_out_of_range && (id < first || id > last))
-        return fail_as(decode_reason::invalid_token, "direct::decode: token ", id, " at position ", i, " is outside the action range [", first, ", ",
-                    last, "]");
+        return fail_as(decode_reason::invalid_token, "direct::decode: token ", id, " at position ", i,
+                       " is outside the action range [", first, ", ", last, "]");
       // 64-bit: with clipping any int32 id is accepted, and V − 1 − id must not overflow.
       std::int64_t s = std::int64_t{a.lo} + id_rule().raw(id);
       s = std::clamp<std::int64_t>(s, a.lo, a.hi);  // a no-op for in-range ids

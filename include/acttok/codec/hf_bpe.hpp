@@ -223,16 +223,17 @@ class hf_bpe {
     for (std::size_t i = 0; i < code.size(); ++i) {
       const token_id id = code[i];
       if (id < 0 || std::size_t(id) >= present_.size() || !present_[std::size_t(id)])
-        return fail_as(decode_reason::invalid_token, "hf_bpe::try_decode: token id ", id, " at position ", i, " is outside the vocabulary (ids [0, ",
-                    present_.size(), ")", (id >= 0 && std::size_t(id) < present_.size() ? ", this id is unused" : ""),
-                    ")");
+        return fail_as(decode_reason::invalid_token, "hf_bpe::try_decode: token id ", id, " at position ", i,
+                       " is outside the vocabulary (ids [0, ", present_.size(), ")",
+                       (id >= 0 && std::size_t(id) < present_.size() ? ", this id is unused" : ""), ")");
       bytes += token_bytes(id);
     }
     std::vector<char32_t> text;
     const std::size_t bad = hf::decode_utf8(bytes, text);
     if (bad != std::string_view::npos)
-      return fail_as(decode_reason::invalid_utf8, "hf_bpe::try_decode: the decoded bytes are not valid UTF-8 at byte offset ", bad, " (byte 0x",
-                  hex(std::uint8_t(bytes[bad])), ", ", bytes.size(), " bytes in all)");
+      return fail_as(decode_reason::invalid_utf8,
+                     "hf_bpe::try_decode: the decoded bytes are not valid UTF-8 at byte offset ", bad, " (byte 0x",
+                     hex(std::uint8_t(bytes[bad])), ", ", bytes.size(), " bytes in all)");
     return to_symbols(text, "hf_bpe::try_decode");
   }
 
@@ -426,8 +427,9 @@ class hf_bpe {
     for (std::size_t i = 0; i < text.size(); ++i) {
       const std::int64_t v = std::int64_t(text[i]) + min_token_;
       if (v > std::numeric_limits<symbol>::max())
-        return fail_as(decode_reason::invalid_symbol, where, ": decoded code point ", std::uint32_t(text[i]), " at position ", i, " plus min_token ",
-                    min_token_, " is ", v, ", beyond the symbol range (int32)");
+        return fail_as(decode_reason::invalid_symbol, where, ": decoded code point ", std::uint32_t(text[i]),
+                       " at position ", i, " plus min_token ", min_token_, " is ", v,
+                       ", beyond the symbol range (int32)");
       out.push_back(symbol(v));
     }
     return out;

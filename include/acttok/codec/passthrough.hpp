@@ -40,7 +40,8 @@ class passthrough {
   [[nodiscard]] result<std::vector<double>> try_decode(std::span<const double> code) const {
     for (std::size_t i = 0; i < code.size(); ++i)
       if (!std::isfinite(code[i]))
-        return fail_as(decode_reason::invalid_value, "passthrough::decode: value ", code[i], " at position ", i, " is not finite");
+        return fail_as(decode_reason::invalid_value, "passthrough::decode: value ", code[i], " at position ", i,
+                       " is not finite");
     return std::vector<double>(code.begin(), code.end());
   }
 

@@ -240,9 +240,11 @@ class residual_vq {
 
  private:
   [[nodiscard]] result<std::vector<double>> decode_impl(std::span<const token_id> code, bool clip) const {
-    if (!fitted()) return fail_as(decode_reason::unusable, "residual_vq::decode: not fitted (call fit or from_json first)");
+    if (!fitted())
+      return fail_as(decode_reason::unusable, "residual_vq::decode: not fitted (call fit or from_json first)");
     if (static_cast<index>(code.size()) != opt_.layers)
-      return fail_as(decode_reason::wrong_length, "residual_vq::decode: got ", code.size(), " tokens but the code has one per layer, ", opt_.layers);
+      return fail_as(decode_reason::wrong_length, "residual_vq::decode: got ", code.size(),
+                     " tokens but the code has one per layer, ", opt_.layers);
     Eigen::RowVectorXd sum = Eigen::RowVectorXd::Zero(dim_);
     for (index l = 0; l < opt_.layers; ++l) {
       const std::int64_t id = code[static_cast<std::size_t>(l)];
@@ -251,8 +253,8 @@ class residual_vq {
       const std::int64_t raw_hi = raw_lo + opt_.codes - 1;
       if (!clip && (raw < raw_lo || raw > raw_hi)) {
         const std::int64_t first = std::min(id_rule().id(raw_lo), id_rule().id(raw_hi));
-        return fail_as(decode_reason::invalid_token, "residual_vq::decode: token ", id, " at position ", l, " is outside layer ", l, "'s range [",
-                    first, ", ", first + opt_.codes - 1, "]");
+        return fail_as(decode_reason::invalid_token, "residual_vq::decode: token ", id, " at position ", l,
+                       " is outside layer ", l, "'s range [", first, ", ", first + opt_.codes - 1, "]");
       }
       const std::int64_t c = std::clamp<std::int64_t>(raw - raw_lo, 0, opt_.codes - 1);  // no-op when in range
       sum += codebooks_[static_cast<std::size_t>(l)].row(static_cast<index>(c));

@@ -197,3 +197,17 @@ TEST_CASE("constrained decoding: export of the id range and terminator, and loud
                                          "vocabulary [0, 128)"),
                        decode_error);
 }
+
+TEST_CASE("any_tokenizer: decode_with_report forwards to the tokenizer, and a code of the other kind is unusable") {
+  const any_tokenizer tok = fitted("binning");
+  const decoded good = tok.decode_with_report(any_code(std::vector<token_id>(12, 3)), {.horizon = 4});
+  CHECK(good.report.outcome == decode_outcome::exact);
+  CHECK(good.report.symbols_found == 12);
+  const decoded other = tok.decode_with_report(any_code(std::vector<double>{0.5}));
+  CHECK(other.report.outcome == decode_outcome::failed);
+  CHECK(other.report.reason == decode_reason::unusable);
+  CHECK(other.report.code_length == 1);
+  CHECK(other.report.message ==
+        "any_tokenizer::decode: a continuous code was given to the binning tokenizer, which expects token ids");
+  CHECK(tok.try_decode(any_code(std::vector<double>{0.5})).kind() == decode_reason::unusable);
+}

@@ -38,7 +38,7 @@ template <class Tok>
 setup make_setup(Tok tok) {
   tok.fit(data());
   setup s;
-  s.constraint = std::make_shared<const code_constraint>(make_code_constraint(tok, index{10}));
+  s.constraint = std::make_shared<const code_constraint>(make_code_constraint(tok, acttok::index{10}));
   for (int e = 0; e < 3; ++e)
     for (const auto& c : tok.chunk(data()[std::size_t(e)])) {
       s.codes.push_back(tok.encode(c));

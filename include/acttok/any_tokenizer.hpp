@@ -21,8 +21,6 @@ namespace acttok {
 /// A code of any paradigm: token ids (discrete codecs) or reals (continuous codes).
 using any_code = std::variant<std::vector<token_id>, std::vector<double>>;
 
-/// Any tokenizer<...> behind one run-time interface. Copyable (deep copy), const methods are thread-safe like the
-/// wrapped tokenizer's.
 namespace detail {
 /// The codec automaton of a tokenizer, built on first use (thread-safe); a copy starts empty (it may be refitted).
 class automaton_cache {
@@ -50,6 +48,8 @@ class automaton_cache {
 };
 }  // namespace detail
 
+/// Any tokenizer<...> behind one run-time interface. Copyable (deep copy), const methods are thread-safe like the
+/// wrapped tokenizer's.
 class any_tokenizer {
  public:
   /// Wraps a concrete tokenizer under a paradigm name.

@@ -187,7 +187,7 @@ TEST_CASE("constrained decoding: export of the id range and terminator, and loud
                        invalid_input);
   CHECK_THROWS_WITH_AS((void)any_tokenizer::make("fast").constraint(),
                        doctest::Contains("any_tokenizer::constraint: the tokenizer is not fitted"), invalid_input);
-  auto flow = any_tokenizer::make("fourier-flow", {.horizon = 4});
+  any_tokenizer flow("fourier-flow", make_fourier_flow({.horizon = 4}));
   flow.fit(small_data(), {.threads = 1});
   CHECK_THROWS_WITH_AS((void)flow.constraint(),
                        doctest::Contains("the fourier-flow tokenizer has a continuous code"), invalid_input);

@@ -20,3 +20,8 @@ acttok_project_target(acttok_tool)
 set_target_properties(acttok_tool PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
 set_source_files_properties(acttok/common.cpp acttok/compare.cpp acttok/commands.cpp
                             PROPERTIES UNITY_GROUP any_tokenizer)
+
+# Real-time chunking study: splice smoothness per dataset, paradigm, delay and splice policy (docs/runtime.md).
+add_executable(acttok_rtc_study rtc_study.cpp)
+target_link_libraries(acttok_rtc_study PRIVATE acttok::acttok)
+acttok_project_target(acttok_rtc_study)

@@ -9,6 +9,7 @@
 #include "acttok/runtime/chunk_executor.hpp"
 #include "acttok/tokenizer.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <deque>
 #include <random>
@@ -132,5 +133,47 @@ class roundtrip_predictor {
   std::uint64_t seed_;
   std::vector<index> lengths_;
 };
+
+/// Splice smoothness of a splice policy over a dataset: every episode (at most `max_episodes`) replayed with
+/// roundtrip_predictor (policy error σ, seeds per episode) and rtc_schedule::for_horizon(H, delay, margin), where
+/// H is the chunker's max_length(), or for a variable-length chunker (Stable-FAST) the episode's shortest window.
+/// Splice A-VI/A-AI are averaged over all measured splices, run A-VI/A-AI over episodes.
+/// @throws invalid_input as run_rtc and the tokenizer's encode
+template <class Tok, SplicePolicy P>
+[[nodiscard]] splice_smoothness replay_dataset(const Tok& tok, const dataset<double>& episodes, const P& policy,
+                                               index delay, double sigma, index margin = 2,
+                                               std::size_t max_episodes = SIZE_MAX, std::uint64_t seed = 17) {
+  splice_smoothness total;
+  std::int64_t runs = 0;
+  for (std::size_t e = 0; e < episodes.size() && e < max_episodes; ++e) {
+    const matrix_d& ep = episodes[e];
+    if (ep.rows() < 4) continue;
+    std::vector<index> lengths;
+    index horizon = tok.chunker().max_length();
+    if constexpr (requires { tok.chunker().target(); }) {
+      lengths.assign(static_cast<std::size_t>(ep.rows()), horizon);
+      for (const window w : tok.windows(ep)) lengths[static_cast<std::size_t>(w.start)] = w.length;
+      horizon = *std::min_element(lengths.begin(), lengths.end());
+    }
+    const roundtrip_predictor<Tok> predict(tok, ep, sigma, seed + e, lengths);
+    const auto trace = run_rtc(ep.rows(), ep.cols(), policy, rtc_schedule::for_horizon(horizon, delay, margin), predict);
+    const auto m = measure_splices(trace);
+    total.a_vi += m.a_vi * static_cast<double>(m.splices);
+    total.a_ai += m.a_ai * static_cast<double>(m.splices);
+    total.splices += m.splices;
+    total.run_a_vi += m.run_a_vi;
+    total.run_a_ai += m.run_a_ai;
+    ++runs;
+  }
+  if (total.splices > 0) {
+    total.a_vi /= static_cast<double>(total.splices);
+    total.a_ai /= static_cast<double>(total.splices);
+  }
+  if (runs > 0) {
+    total.run_a_vi /= static_cast<double>(runs);
+    total.run_a_ai /= static_cast<double>(runs);
+  }
+  return total;
+}
 
 }  // namespace acttok

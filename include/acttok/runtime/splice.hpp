@@ -7,6 +7,7 @@
 #include "acttok/runtime/prefix_projection.hpp"
 #include "acttok/transform/concepts.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
@@ -96,10 +97,25 @@ class projection_splice {
 
   [[nodiscard]] matrix_d splice(const splice_input& in) {
     const index n = in.chunk.rows(), d = in.frozen.rows();
-    matrix_d plan = d == 0 ? in.chunk : projection(n, d).project_chunk(in.chunk, in.frozen).bottomRows(n - d).eval();
+    matrix_d plan = in.chunk.bottomRows(n - d);
+    if (d > 0) {
+      const matrix_d projected = projection(n, d).project_chunk(in.chunk, in.frozen).bottomRows(n - d);
+      // A prefix long against the basis makes the continuation an extrapolation that can amplify the residual;
+      // executed again as the next prefix, it would grow without bound. Past gain_limit × the prefix residual the
+      // naive splice is used instead, and counted.
+      const double residual = (in.frozen - in.chunk.topRows(d)).cwiseAbs().maxCoeff();
+      const double change = (projected - plan).cwiseAbs().maxCoeff();
+      if (std::isfinite(change) && change <= gain_limit * residual + 1e-12) plan = projected;
+      else ++fallbacks_;
+    }
     detail::crossfade(plan, in.old_plan, blend_window_);
     return plan;
   }
+
+  /// Largest change the projection may make after the prefix, as a multiple of the largest prefix residual.
+  double gain_limit = 4.0;
+  /// Splices that fell back to the naive one because the projection exceeded gain_limit.
+  [[nodiscard]] std::int64_t fallbacks() const noexcept { return fallbacks_; }
 
   /// The projection used for chunks of n rows with d frozen (built on first use).
   [[nodiscard]] const prefix_projection& projection(index n, index d) {
@@ -117,6 +133,7 @@ class projection_splice {
   std::function<matrix_d(index)> synthesis_;
   double smoothness_ = 0.0;
   index blend_window_ = 0;
+  std::int64_t fallbacks_ = 0;
   std::map<std::pair<index, index>, prefix_projection> cache_;
 };
 

@@ -1,0 +1,29 @@
+// SPDX-License-Identifier: Apache-2.0
+// On the shared datasets, splices projected onto the frozen prefix are smoother (A-VI, A-AI) than naive splices.
+#include "../../examples/rtc_study_table.hpp"
+#include "../support/data.hpp"
+#include "acttok/io/csv.hpp"
+
+#include <doctest/doctest.h>
+
+TEST_CASE("real-time chunking: projection splices have lower A-VI and A-AI than naive splices on the shared data") {
+  bool any = false;
+  for (const char* name : acttok::test::shared_dataset_names) {
+    const auto file = acttok::test::shared_dataset(name);
+    if (!file) continue;
+    any = true;
+    const auto data = acttok::read_csv(*file);
+    acttok::study::rtc_study_options opt;
+    opt.max_episodes = 12;  // the study program runs every episode (docs/runtime.md)
+    for (const auto& r : acttok::study::rtc_study(data.episodes, opt)) {
+      CAPTURE(name);
+      CAPTURE(r.paradigm);
+      CAPTURE(r.delay);
+      if (r.naive.splices == 0) continue;  // bridge's 10-step episodes end before a splice has 3 ticks each side
+      CHECK(r.projection.splices == r.naive.splices);
+      CHECK(r.projection.a_vi < r.naive.a_vi);
+      CHECK(r.projection.a_ai < r.naive.a_ai);
+    }
+  }
+  if (!any) MESSAGE("skipped: no shared datasets (set ACTTOK_DATA_DIR or place them in ../shared/data)");
+}

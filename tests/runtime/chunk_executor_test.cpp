@@ -129,3 +129,15 @@ TEST_CASE("blend and temporal ensembling splice policies") {
   CHECK(plan(3, 0) == doctest::Approx(2.0));                     // tick 4: only the new one
   CHECK_THROWS_WITH_AS(acttok::temporal_ensemble_splice(-1.0), doctest::Contains("m is -1"), acttok::invalid_input);
 }
+
+TEST_CASE("the projection splice falls back to the naive splice, counted, when it would amplify the residual") {
+  auto p = acttok::projection_splice::of(acttok::dct2{}, 2.0);
+  const matrix_d chunk = ramp_chunk(0, 10, 1.0), frozen = ramp_chunk(0, 3), old_plan(0, 2);
+  const matrix_d projected = p.splice({chunk, frozen, old_plan, 3});
+  CHECK(p.fallbacks() == 0);
+  CHECK(std::abs(projected(0, 0) - 3.0) < 0.9);  // continues from the prefix, not from the offset chunk
+  p.gain_limit = 0.0;                             // no change allowed past the prefix
+  const matrix_d naive = p.splice({chunk, frozen, old_plan, 3});
+  CHECK(p.fallbacks() == 1);
+  CHECK(naive == chunk.bottomRows(7));
+}

@@ -112,8 +112,9 @@ class projection_splice {
     return plan;
   }
 
-  /// Largest change the projection may make after the prefix, as a multiple of the largest prefix residual.
-  double gain_limit = 4.0;
+  /// Largest change the projection may make after the prefix, as a multiple of the largest prefix residual. 1 makes
+  /// it non-expansive: a correction never exceeds the disagreement it removes, so it cannot compound over splices.
+  double gain_limit = 1.0;
   /// Splices that fell back to the naive one because the projection exceeded gain_limit.
   [[nodiscard]] std::int64_t fallbacks() const noexcept { return fallbacks_; }
 

@@ -49,6 +49,10 @@ add_test(NAME consumer.find_package
          COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumers/installed
                  -DBINARY=${consumer_dir}/installed -DPREFIX=${consumer_dir}/prefix
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumers/build_consumer.cmake)
+add_test(NAME consumer.extern_templates
+         COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumers/extern_templates
+                 -DBINARY=${consumer_dir}/extern_templates -DACTTOK_DIR=${PROJECT_SOURCE_DIR} -DEXTERN_TEMPLATES=ON
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/consumers/build_consumer.cmake)
 set_tests_properties(consumer.install PROPERTIES FIXTURES_SETUP acttok_installed)
 set_tests_properties(consumer.find_package PROPERTIES FIXTURES_REQUIRED acttok_installed)
 
@@ -61,4 +65,14 @@ endif()
 if(ACTTOK_BUILD_EXAMPLES)
   add_test(NAME example.quickstart COMMAND acttok_quickstart WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(example.quickstart PROPERTIES PASS_REGULAR_EXPRESSION "tokens for 70 values; max \\|error\\| 0\\.")
+endif()
+
+# The README's first programs are the committed example files, and every relative link in README.md and docs/
+# resolves (tests/docs/check_docs.py).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME docs.links_and_examples
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_docs.py ${PROJECT_SOURCE_DIR})
+else()
+  message(STATUS "acttok: no Python 3 interpreter, so the docs check (tests/docs/check_docs.py) is not registered")
 endif()

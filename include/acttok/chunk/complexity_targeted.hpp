@@ -51,6 +51,7 @@ enum class chunk_starts {
   every_step,
 };
 
+namespace policy {
 /// Stable-FAST's chunker (Algorithm 1): chunks of variable length H whose complexity — the number of non-zero
 /// quantized DCT coefficients, measured with the tokenizer's own transform and quantizer — is as close as
 /// possible to a target C.
@@ -88,6 +89,7 @@ enum class chunk_starts {
 /// factor 2 of C, which the energy bounds do not separate from C, so their low-frequency rows must be computed; at
 /// levels 1–2 a fixed cost per start and per episode remains.
 /// @see the Stable-FAST paper, §4, Algorithm 1, Appendix D
+template <class = void>
 class complexity_targeted_chunker {
  public:
   static constexpr std::string_view kind = "complexity_targeted";
@@ -239,11 +241,14 @@ class complexity_targeted_chunker {
   std::optional<double> target_;
   bool target_given_ = false;
 };
+}  // namespace policy
+using complexity_targeted_chunker = policy::complexity_targeted_chunker<>;
 
 static_assert(Chunker<complexity_targeted_chunker>);
 
+template <class U>
 template <class F>
-void complexity_targeted_chunker::fit(const dataset<double>& normalized, const F& measure, unsigned threads) {
+void policy::complexity_targeted_chunker<U>::fit(const dataset<double>& normalized, const F& measure, unsigned threads) {
   constexpr const char* where = "complexity_targeted_chunker::fit";
   if (target_given_) return;  // a given target is kept; nothing to calibrate
   if (normalized.empty()) detail::raise<invalid_input>(where, ": the dataset has no episodes");
@@ -287,9 +292,10 @@ void complexity_targeted_chunker::fit(const dataset<double>& normalized, const F
   target_ = c;
 }
 
+template <class U>
 template <class F>
-std::vector<window> complexity_targeted_chunker::windows(const Eigen::Ref<const matrix_d>& episode,
-                                                         const F& measure) const {
+std::vector<window> policy::complexity_targeted_chunker<U>::windows(const Eigen::Ref<const matrix_d>& episode,
+                                                                    const F& measure) const {
   constexpr const char* where = "complexity_targeted_chunker::windows";
   if (!target_)
     detail::raise<invalid_input>(where, ": no target complexity (call fit, as the tokenizer does, or give options.target)");

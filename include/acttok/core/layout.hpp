@@ -35,11 +35,13 @@ struct action_group {
   friend bool operator==(const action_group&, const action_group&) = default;
 };
 
+namespace policy {
 /// The layout of a model's action vector of `width` columns: every column belongs to exactly one group; real
 /// groups are what a tokenizer sees, padding groups are filled with their constant. openpi pads every robot's
 /// actions with zeros to the model's action_dim (32 for pi0 / pi0-FAST; `transforms.pad_to_dim`) and slices the
 /// first D columns back out, with no saved record of D: this type is that record.
 /// The real columns, in increasing column order, form the tokenizer's action dimensions (`real_dims()`).
+template <class = void>
 class action_layout {
  public:
   static constexpr std::string_view kind = "action_layout";
@@ -256,6 +258,8 @@ class action_layout {
   std::vector<action_group> groups_;
   std::vector<index> real_;  // derived: real columns in increasing order
 };
+}  // namespace policy
+using action_layout = policy::action_layout<>;
 
 static_assert(Serializable<action_layout>);
 

@@ -16,6 +16,7 @@
 
 namespace acttok {
 
+namespace policy {
 /// What RTC-style guidance of a flow model in coefficient space needs: for a tokenizer whose decode is affine in
 /// its continuous code z (fourier_flow: standardized truncated DCT coefficients → dequantize → synthesis →
 /// per-dimension affine denormalization), the map
@@ -26,6 +27,7 @@ namespace acttok {
 /// residual and its adjoint, M_pᵀ W (p − actions_p(z)), in place of a vector-Jacobian product through a network.
 /// The map is read off decode itself (the zero code, then each unit code), so it is what decode renders; building
 /// it checks that decode is affine on a further probe and refuses a tokenizer whose decode is not.
+template <class = void>
 class affine_code_map {
  public:
   /// @param tok     a fitted tokenizer with a continuous code (code values are doubles)
@@ -156,5 +158,7 @@ class affine_code_map {
   Eigen::VectorXd offset_;
   matrix_d pinv_;
 };
+}  // namespace policy
+using affine_code_map = policy::affine_code_map<>;
 
 }  // namespace acttok

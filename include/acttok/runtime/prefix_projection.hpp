@@ -37,6 +37,7 @@ template <Transform T>
   return w;
 }
 
+namespace policy {
 /// The affine subspace {c : A c = p} of coefficients whose rendered chunk starts with the frozen actions p
 /// (A = the first d rows of the synthesis matrix S, n×r), and the projection onto it that changes the
 /// coefficients least in the weighted norm ‖W Δc‖ (W = diag(w), default identity):
@@ -50,6 +51,7 @@ template <Transform T>
 /// Note: for the full orthonormal DCT with W = I, AAᵀ = I, and the least change in the coefficients is the least
 /// change in time: the projection overwrites the d frozen rows and leaves the others as they were. A smooth
 /// continuation needs frequency weights (frequency_weights) or a short basis (truncated DCT, B-splines).
+template <class = void>
 class prefix_projection {
  public:
   /// @param synthesis  n×r synthesis matrix (synthesis_matrix)
@@ -154,5 +156,7 @@ class prefix_projection {
   matrix_d correction_;        // r×d
   matrix_d chunk_correction_;  // n×d = S · correction_
 };
+}  // namespace policy
+using prefix_projection = policy::prefix_projection<>;
 
 }  // namespace acttok

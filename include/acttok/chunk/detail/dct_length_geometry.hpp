@@ -17,6 +17,7 @@ namespace acttok::detail {
 /// reflecting ends), which the orthonormal DCT-II diagonalises: for a chunk column x with coefficients X,
 ///   Σ_k μ_k X_k² = Σ_n (x_{n+1} − x_n)²   and   Σ_k μ_k² X_k² = ‖L x‖²,
 /// with (Lx)_0 = x_0 − x_1, (Lx)_n = 2x_n − x_{n−1} − x_{n+1}, (Lx)_{h−1} = x_{h−1} − x_{h−2}. Cached per h.
+template <class = void>
 [[nodiscard]] inline const std::vector<double>& laplacian_eigenvalues(index h) {
   struct build {
     std::vector<double> operator()(index n) const {

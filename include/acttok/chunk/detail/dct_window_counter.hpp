@@ -18,6 +18,7 @@
 
 namespace acttok::detail {
 
+namespace lazy {
 /// Counts the non-zero symbols of round(γ · DCT-II(window)) for windows [t, t + h) of one (padded) episode, exactly
 /// as `scale_round::count_nonzero(dct2::forward(window))` does, without copying windows one by one; and bounds the
 /// count of every window [t, t + h'), h' ≤ h, from above in O(D) without computing coefficients.
@@ -32,6 +33,7 @@ namespace acttok::detail {
 /// when Σ_{k≥k0} w_k X_k² ≤ R (w = 1, μ or μ²). Energies come from prefix sums with margins covering their
 /// rounding; rows already computed are subtracted from them (by a lower bound on each |X|), so a window stops as
 /// soon as its remaining rows are provably zero (for smooth actions, after a few rows).
+template <class = void>
 class dct_window_counter {
  public:
   /// @param episode  N×D normalized episode
@@ -565,5 +567,7 @@ class dct_window_counter {
   std::vector<std::int32_t> tail_;
   std::vector<index> active_;
 };
+}  // namespace lazy
+using dct_window_counter = lazy::dct_window_counter<>;
 
 }  // namespace acttok::detail

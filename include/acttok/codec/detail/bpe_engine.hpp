@@ -22,6 +22,7 @@
 namespace acttok::detail {
 
 /// Picks the node layout (narrow when every id and word length fits) and runs the trainer.
+template <class = void>
 [[nodiscard]] inline bpe_model train_bpe_impl(std::span<const bpe_word> words, std::vector<bpe_word>* owned,
                                               std::int32_t alphabet_size, const bpe_train_options& options) {
   std::size_t longest = 0;
@@ -50,6 +51,7 @@ namespace acttok::detail {
 /// @param alphabet_size  base ids are [0, alphabet_size); all of them are in the vocabulary, used or not
 /// @throws invalid_input  if alphabet_size < 1, a symbol is outside [0, alphabet_size) (naming word and position),
 ///                        or there are 2^31 words or 2^32 - 1 symbols or more
+template <class = void>
 [[nodiscard]] inline bpe_model train_bpe(std::span<const bpe_word> words, std::int32_t alphabet_size,
                                          const bpe_train_options& options) {
   return train_bpe_impl(words, nullptr, alphabet_size, options);
@@ -57,6 +59,7 @@ namespace acttok::detail {
 
 /// As above, taking the words over: each word's symbols are freed as soon as they are copied into the trainer, so
 /// the input and the trainer's copy are not both held at the peak. `words` keeps the counts, with empty symbols.
+template <class = void>
 [[nodiscard]] inline bpe_model train_bpe(std::vector<bpe_word>&& words, std::int32_t alphabet_size,
                                          const bpe_train_options& options) {
   return train_bpe_impl(words, &words, alphabet_size, options);

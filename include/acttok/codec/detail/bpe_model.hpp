@@ -19,8 +19,10 @@
 
 namespace acttok::detail {
 
+namespace lazy {
 /// A trained (or loaded) BPE model over integer ids. The alphabet is the base ids [0, alphabet_size); the ids
 /// >= alphabet_size are merge results, dense and in order of first creation (HF's `id_to_word` order).
+template <class = void>
 class bpe_model {
  public:
   bpe_model() = default;
@@ -578,5 +580,7 @@ class bpe_model {
   int packed_shift_ = 32;
   std::uint32_t packed_seed_ = 0;
 };
+}  // namespace lazy
+using bpe_model = lazy::bpe_model<>;
 
 }  // namespace acttok::detail

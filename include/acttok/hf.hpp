@@ -34,6 +34,7 @@ struct fast_hf_options {
 
 /// A Hugging Face compatible FAST to fit: `fit` reproduces the reference `fit()` (ByteLevel BPE, initial alphabet
 /// chr(0 … max−min), min_frequency 2, ties to the smaller id pair).
+template <class = void>
 [[nodiscard]] inline fast_hf make_fast_hf(const fast_hf_options& o = {}) {
   hf_bpe_options codec;
   codec.vocab_size = o.vocab_size;
@@ -46,6 +47,7 @@ struct fast_hf_options {
 /// any (decode then needs decode_options::dims, as the reference needs action_dim).
 /// `lim` bounds the files (size, nesting, ids), the time_horizon (chunk_length) and the action_dim (dims).
 /// @throws format_error naming the file and the field
+template <class = void>
 [[nodiscard]] inline fast_hf import_hf(const std::filesystem::path& dir, index default_horizon = 10,
                                        const limits& lim = {}) {
   auto files = hf::read_directory(dir, lim);
@@ -64,6 +66,7 @@ struct fast_hf_options {
 
 /// Writes a fitted Hugging Face compatible FAST as a directory the Python reference and the `tokenizers` engine load.
 /// @throws invalid_input if the tokenizer is not fitted; error if writing fails (each file is written atomically)
+template <class = void>
 inline void export_hf(const fast_hf& tok, const std::filesystem::path& dir) {
   if (!tok.fitted()) detail::raise<invalid_input>("export_hf: the tokenizer is not fitted");
   hf_fast_config config;
@@ -81,6 +84,7 @@ struct fast_hf_paradigm {
   static constexpr std::string_view summary = "FAST exactly as the Hugging Face processor (byte-level BPE, its files)";
   using tokenizer_type = fast_hf;
   using options_type = fast_hf_options;
+  template <class = void>
   [[nodiscard]] static fast_hf make(const fast_hf_options& o) { return make_fast_hf(o); }
   template <class F>
   static void fields(fast_hf_options& o, F&& f) {
@@ -90,6 +94,7 @@ struct fast_hf_paradigm {
     f("vocab_size", o.vocab_size, "BPE vocabulary, alphabet included");
   }
   /// A directory holding tokenizer.json + processor_config.json.
+  template <class = void>
   [[nodiscard]] static fast_hf load_directory(const std::filesystem::path& dir) { return import_hf(dir); }
 };
 

@@ -53,6 +53,7 @@ struct fast_options {
 };
 
 /// A FAST tokenizer ready to fit.
+template <class = void>
 [[nodiscard]] inline fast make_fast(const fast_options& o = {}) {
   return fast(quantile_normalizer(o.normalizer), fixed_chunker(o.horizon, o.stride), dct2{},
               scale_round(o.scale, o.symbols), bpe(bpe::options{o.vocab_size, o.min_frequency}));
@@ -64,6 +65,7 @@ struct fast_paradigm {
   static constexpr std::string_view summary = "DCT-II, scale and round, BPE over fixed chunks (Pertsch et al. 2025)";
   using tokenizer_type = fast;
   using options_type = fast_options;
+  template <class = void>
   [[nodiscard]] static fast make(const fast_options& o) { return make_fast(o); }
   template <class F>
   static void fields(fast_options& o, F&& f) {
@@ -94,6 +96,7 @@ struct stable_fast_options {
 };
 
 /// A Stable-FAST tokenizer ready to fit (fit calibrates the target complexity unless it is given).
+template <class = void>
 [[nodiscard]] inline stable_fast make_stable_fast(const stable_fast_options& o = {}) {
   return stable_fast(quantile_normalizer(o.normalizer), complexity_targeted_chunker(o.chunker), dct2{},
                      scale_round(o.scale, o.symbols), bpe(bpe::options{o.vocab_size, o.min_frequency}));
@@ -105,6 +108,7 @@ struct stable_fast_paradigm {
   static constexpr std::string_view summary = "FAST over variable-length chunks of constant complexity (Algorithm 1)";
   using tokenizer_type = stable_fast;
   using options_type = stable_fast_options;
+  template <class = void>
   [[nodiscard]] static stable_fast make(const stable_fast_options& o) { return make_stable_fast(o); }
   template <class F>
   static void fields(stable_fast_options& o, F&& f) {
@@ -135,6 +139,7 @@ struct binning_options {
 };
 
 /// A binning tokenizer. Normalization clips to [-1, 1] like OpenVLA's BOUNDS_Q99, so every value has a bin.
+template <class = void>
 [[nodiscard]] inline binning make_binning(const binning_options& o = {}) {
   direct::options codec;
   if (o.vocab_size > 0) {
@@ -151,6 +156,7 @@ struct binning_paradigm {
   static constexpr std::string_view summary = "per-dimension uniform bins, one token per value (OpenVLA, RT-2)";
   using tokenizer_type = binning;
   using options_type = binning_options;
+  template <class = void>
   [[nodiscard]] static binning make(const binning_options& o) { return make_binning(o); }
   template <class F>
   static void fields(binning_options& o, F&& f) {
@@ -175,6 +181,7 @@ struct vq_options {
   std::uint64_t seed = 0x5EED5EEDULL;
 };
 
+template <class = void>
 [[nodiscard]] inline vq make_vq(const vq_options& o = {}) {
   residual_vq::options codec;
   codec.layers = o.layers;
@@ -191,6 +198,7 @@ struct vq_paradigm {
   static constexpr std::string_view summary = "residual vector quantization of the flattened chunk, one token per layer";
   using tokenizer_type = vq;
   using options_type = vq_options;
+  template <class = void>
   [[nodiscard]] static vq make(const vq_options& o) { return make_vq(o); }
   template <class F>
   static void fields(vq_options& o, F&& f) {
@@ -215,6 +223,7 @@ struct fourier_flow_options {
   index keep = 0;      ///< K; 0 means ⌈H/2⌉
 };
 
+template <class = void>
 [[nodiscard]] inline fourier_flow make_fourier_flow(const fourier_flow_options& o = {}) {
   const index keep = o.keep > 0 ? o.keep : (o.horizon + 1) / 2;
   return fourier_flow(quantile_normalizer{}, fixed_chunker(o.horizon, o.stride), dct2(keep, o.horizon), standardize{},
@@ -227,6 +236,7 @@ struct fourier_flow_paradigm {
   static constexpr std::string_view summary = "the first K DCT coefficients as a continuous, standardized code";
   using tokenizer_type = fourier_flow;
   using options_type = fourier_flow_options;
+  template <class = void>
   [[nodiscard]] static fourier_flow make(const fourier_flow_options& o) { return make_fourier_flow(o); }
   template <class F>
   static void fields(fourier_flow_options& o, F&& f) {
@@ -254,6 +264,7 @@ struct bspline_options {
 };
 
 /// @throws invalid_input if `symbols` is out_of_range::unchecked (the bins have no codec to decide)
+template <class = void>
 [[nodiscard]] inline bspline_tokenizer make_bspline(const bspline_options& o = {}) {
   if (o.symbols == out_of_range::unchecked)
     detail::raise<invalid_input>("make_bspline: symbols is unchecked, expected error or saturate");
@@ -275,6 +286,7 @@ struct bspline_paradigm {
   static constexpr std::string_view summary = "clamped uniform B-spline control points, uniformly binned (BEAST)";
   using tokenizer_type = bspline_tokenizer;
   using options_type = bspline_options;
+  template <class = void>
   [[nodiscard]] static bspline_tokenizer make(const bspline_options& o) { return make_bspline(o); }
   template <class F>
   static void fields(bspline_options& o, F&& f) {

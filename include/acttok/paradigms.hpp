@@ -163,7 +163,9 @@ struct binning_paradigm {
     f("horizon", o.horizon, "chunk length H (OpenVLA: 1)");
     f("stride", o.stride, "training chunks start every stride steps");
     f("bins", o.bins, "bins per dimension (OpenVLA: 256)");
-    f("vocab_size", o.vocab_size, "0: ids 0..bins-1; else OpenVLA's ids from the end of this vocabulary");
+    // Not "vocab_size": that name is the BPE vocabulary of the FAST family, which front ends set for every paradigm.
+    f("model_vocab_size", o.vocab_size, "0: ids 0..bins-1; else OpenVLA's ids from the end of a model vocabulary "
+                                        "of this size (Llama-2: 32000)");
   }
 };
 

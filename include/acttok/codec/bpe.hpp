@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <optional>
 #include <span>
 #include <string_view>
@@ -56,22 +57,8 @@ class bpe {
   /// @throws invalid_input  if ctx.alphabet is missing or empty, its size exceeds vocab_size, sequences is empty,
   ///                        or a symbol lies outside [lo, hi] (naming the sequence and the position)
   void fit(const std::vector<std::vector<symbol>>& sequences, const codec_fit_context& ctx) {
-    if (!ctx.alphabet || ctx.alphabet->empty())
-      detail::raise<invalid_input>("bpe::fit: ctx.alphabet is ", ctx.alphabet ? "empty" : "missing",
-                           "; the codec needs the quantizer's fitted symbol range [lo, hi]");
-    const symbol_range range = *ctx.alphabet;
-    if (range.size() > options_.vocab_size)
-      detail::raise<invalid_input>("bpe::fit: the alphabet [", range.lo, ", ", range.hi, "] has ", range.size(),
-                           " symbols, more than vocab_size ", options_.vocab_size,
-                           "; raise vocab_size or narrow the quantizer's range");
-    if (sequences.empty()) detail::raise<invalid_input>("bpe::fit: no training sequences; expected at least one");
-    for (std::size_t s = 0; s < sequences.size(); ++s) {
-      const auto& seq = sequences[s];
-      for (std::size_t i = 0; i < seq.size(); ++i)
-        if (!range.contains(seq[i])) [[unlikely]]
-          detail::raise<invalid_input>("bpe::fit: symbol ", seq[i], " at position ", i, " of sequence ", s,
-                               " is outside the alphabet [", range.lo, ", ", range.hi, "]");
-    }
+    const symbol_range range = checked_alphabet(ctx, sequences.empty(), "bpe::fit");
+    for (std::size_t s = 0; s < sequences.size(); ++s) check_sequence(sequences[s], s, range, "bpe::fit");
     // Identical chunks become one word with a count (HF's word-count map). Sorting the indices makes the words'
     // order a function of the data alone; the merges do not depend on it anyway.
     std::vector<std::size_t> order(sequences.size());
@@ -82,16 +69,26 @@ class bpe {
       const auto& seq = sequences[order[k]];
       std::size_t same = k + 1;
       while (same < order.size() && sequences[order[same]] == seq) ++same;
-      detail::bpe_word w{std::vector<token_id>(seq.size()), static_cast<std::uint64_t>(same - k)};
-      for (std::size_t i = 0; i < seq.size(); ++i) w.symbols[i] = seq[i] - range.lo;
-      words.push_back(std::move(w));
+      words.push_back(word_of(seq, static_cast<std::uint64_t>(same - k), range));
       k = same;
     }
-    detail::bpe_train_options o{options_.vocab_size};
-    o.min_frequency = options_.min_frequency;
-    o.threads = ctx.threads;
-    model_ = detail::train_bpe(std::move(words), static_cast<std::int32_t>(range.size()), o);  // frees words as it loads
-    alphabet_ = range;
+    train(std::move(words), range, ctx.threads);
+  }
+
+  /// Learns the merges from counted sequences (each distinct chunk once, with how often it occurs): the finish of
+  /// a split fit (acttok/fit/split.hpp), whose parts count their chunks and merge the counts. The same counts give
+  /// the merges and file fit gives on the sequences they count.
+  /// @throws invalid_input  like fit, naming the counted sequence by its rank in the sorted counts
+  void fit_counts(const std::map<std::vector<symbol>, std::uint64_t>& counts, const codec_fit_context& ctx) {
+    const symbol_range range = checked_alphabet(ctx, counts.empty(), "bpe::fit_counts");
+    std::vector<detail::bpe_word> words;
+    words.reserve(counts.size());
+    std::size_t s = 0;
+    for (const auto& [seq, n] : counts) {
+      check_sequence(seq, s++, range, "bpe::fit_counts");
+      words.push_back(word_of(seq, n, range));
+    }
+    train(std::move(words), range, ctx.threads);
   }
 
   /// Encodes one chunk's flattened symbols.
@@ -202,6 +199,36 @@ class bpe {
   }
 
  private:
+  symbol_range checked_alphabet(const codec_fit_context& ctx, bool no_sequences, std::string_view where) const {
+    if (!ctx.alphabet || ctx.alphabet->empty())
+      detail::raise<invalid_input>(where, ": ctx.alphabet is ", ctx.alphabet ? "empty" : "missing",
+                                   "; the codec needs the quantizer's fitted symbol range [lo, hi]");
+    const symbol_range range = *ctx.alphabet;
+    if (range.size() > options_.vocab_size)
+      detail::raise<invalid_input>(where, ": the alphabet [", range.lo, ", ", range.hi, "] has ", range.size(),
+                                   " symbols, more than vocab_size ", options_.vocab_size,
+                                   "; raise vocab_size or narrow the quantizer's range");
+    if (no_sequences) detail::raise<invalid_input>(where, ": no training sequences; expected at least one");
+    return range;
+  }
+  static void check_sequence(const std::vector<symbol>& seq, std::size_t s, symbol_range range, std::string_view where) {
+    for (std::size_t i = 0; i < seq.size(); ++i)
+      if (!range.contains(seq[i])) [[unlikely]]
+        detail::raise<invalid_input>(where, ": symbol ", seq[i], " at position ", i, " of sequence ", s,
+                                     " is outside the alphabet [", range.lo, ", ", range.hi, "]");
+  }
+  static detail::bpe_word word_of(const std::vector<symbol>& seq, std::uint64_t count, symbol_range range) {
+    detail::bpe_word w{std::vector<token_id>(seq.size()), count};
+    for (std::size_t i = 0; i < seq.size(); ++i) w.symbols[i] = seq[i] - range.lo;
+    return w;
+  }
+  void train(std::vector<detail::bpe_word> words, symbol_range range, unsigned threads) {
+    detail::bpe_train_options o{options_.vocab_size};
+    o.min_frequency = options_.min_frequency;
+    o.threads = threads;
+    model_ = detail::train_bpe(std::move(words), static_cast<std::int32_t>(range.size()), o);  // frees words as it loads
+    alphabet_ = range;
+  }
   static void check_options(const options& o, std::string_view where) {
     if (o.vocab_size < 1 || o.vocab_size > std::numeric_limits<token_id>::max())
       detail::raise<invalid_input>(where, ": options.vocab_size is ", o.vocab_size, "; expected [1, ",

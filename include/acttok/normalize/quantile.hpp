@@ -55,6 +55,32 @@ class quantile_normalizer {
     derive();
   }
 
+  /// Sets the fitted quantiles directly: the finish of a split fit (acttok/fit/split.hpp), which selects the same
+  /// order statistics fit would. @throws invalid_input on sizes that differ, no dimension, or upper below lower
+  void assign_quantiles(std::vector<double> lower, std::vector<double> upper) {
+    if (lower.empty() || lower.size() != upper.size())
+      detail::raise<invalid_input>("quantile_normalizer::assign_quantiles: ", lower.size(), " lower and ", upper.size(),
+                                   " upper quantiles, expected the same number >= 1");
+    for (std::size_t c = 0; c < lower.size(); ++c)
+      if (!(upper[c] >= lower[c]))
+        detail::raise<invalid_input>("quantile_normalizer::assign_quantiles: dimension ", c, " has upper ", upper[c],
+                                     " below lower ", lower[c]);
+    lo_ = std::move(lower);
+    hi_ = std::move(upper);
+    derive();
+  }
+
+  /// numpy.quantile(method="linear") from the two order statistics it reads: with h = (n−1)q and i = floor h,
+  /// a = v[i] and b = v[i + 1] (a when i + 1 = n). The one formula fit and the split fit share.
+  [[nodiscard]] static double interpolate(std::size_t n, double q, double a, double b) {
+    const double h = static_cast<double>(n - 1) * q;
+    return a + (h - std::floor(h)) * (b - a);
+  }
+  /// The 0-based rank i = floor((n−1)q) of the lower order statistic interpolate reads.
+  [[nodiscard]] static std::size_t lower_rank(std::size_t n, double q) {
+    return static_cast<std::size_t>(std::floor(static_cast<double>(n - 1) * q));
+  }
+
   [[nodiscard]] matrix_f normalize(const Eigen::Ref<const matrix_f>& x) const { return normalize_impl<float>(x); }
   [[nodiscard]] matrix_d normalize(const Eigen::Ref<const matrix_d>& x) const { return normalize_impl<double>(x); }
 
@@ -92,13 +118,12 @@ class quantile_normalizer {
  private:
   // numpy.quantile(method="linear"): h = (n−1)q, v[floor h] + (h − floor h)(v[floor h + 1] − v[floor h]).
   static double quantile(std::vector<double>& v, double q) {
-    const double h = static_cast<double>(v.size() - 1) * q;
-    const auto i = static_cast<std::size_t>(std::floor(h));
+    const std::size_t i = lower_rank(v.size(), q);
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(i), v.end());
     const double a = v[i];
     if (i + 1 >= v.size()) return a;
     const double b = *std::min_element(v.begin() + static_cast<std::ptrdiff_t>(i) + 1, v.end());
-    return a + (h - static_cast<double>(i)) * (b - a);
+    return interpolate(v.size(), q, a, b);
   }
 
   // x' = (x − q_lo)·2/(q_hi − q_lo) − 1 = (x − mid)/half; constant dimensions: (x − q_lo)/1.

@@ -58,6 +58,19 @@ class scale_round {
     alphabet_ = symbol_range{lo, hi};
   }
 
+  /// Widens the fitted alphabet to cover `part`'s too: the merge of a split fit (acttok/fit/split.hpp), where each
+  /// part of the data was fitted on its own. The merged alphabet is the one fit on all the data gives.
+  /// @throws invalid_input if the scales differ or `part` is not fitted
+  void merge_fit(const scale_round& part) {
+    if (!part.alphabet_ || part.scale_ != scale_)
+      detail::raise<invalid_input>("scale_round::merge_fit: the part ", part.alphabet_ ? "has scale " : "is not fitted",
+                                   part.alphabet_ ? std::to_string(part.scale_) : std::string(), ", expected a part "
+                                   "fitted with scale ", scale_);
+    alphabet_ = alphabet_ ? symbol_range{std::min(alphabet_->lo, part.alphabet_->lo),
+                                         std::max(alphabet_->hi, part.alphabet_->hi)}
+                          : *part.alphabet_;
+  }
+
   /// Forgets the fitted alphabet (the tokenizer refits from scratch).
   void reset() noexcept { alphabet_.reset(); }
 

@@ -65,6 +65,15 @@ class uniform_bins {
   /// @throws invalid_input  if lo/hi are not finite, lo >= hi, or `bins` is below 2 (openvla) or 1 (plain)
   explicit uniform_bins(const options& opt) : opt_(opt) { rebuild("uniform_bins::uniform_bins"); }
 
+  /// The merge of a split fit (acttok/fit/split.hpp) after each part was fitted on its own. Without fit_range the
+  /// fit learns nothing, so the merge keeps the configured range.
+  /// @throws invalid_input with fit_range (a part may be constant where the whole is not; fit on all the data)
+  void merge_fit(const uniform_bins&) const {
+    if (opt_.fit_range)
+      detail::raise<invalid_input>("uniform_bins::merge_fit: fit_range is set; the split fit supports uniform_bins "
+                                   "with a configured range only");
+  }
+
   /// Learns [lo, hi] when `fit_range` is set. Coefficient matrices may have any shapes.
   /// @throws invalid_input  if there is no value, a value is not finite, or (fit_range) all values are equal
   void fit(std::span<const matrix_d> coefficients) {

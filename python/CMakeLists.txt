@@ -12,7 +12,8 @@ endif()
 find_package(nanobind CONFIG REQUIRED)
 
 # NOMINSIZE: nanobind builds for size (-Os) by default, which would slow the kernels in the headers.
-nanobind_add_module(_acttok NB_STATIC NOMINSIZE src/module.cpp src/arrays.cpp src/tokenizer.cpp src/metrics.cpp)
+nanobind_add_module(_acttok NB_STATIC NOMINSIZE src/module.cpp src/arrays.cpp src/tokenizer.cpp src/metrics.cpp
+                    src/split_fit.cpp)
 target_link_libraries(_acttok PRIVATE acttok::acttok)
 target_compile_features(_acttok PRIVATE cxx_std_20)
 

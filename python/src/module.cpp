@@ -7,6 +7,7 @@
 namespace acttok::python {
 void bind_tokenizer(nb::module_& m);
 void bind_metrics(nb::module_& m);
+void bind_split_fit(nb::module_& m);
 }  // namespace acttok::python
 
 namespace {
@@ -52,4 +53,5 @@ NB_MODULE(_acttok, m) {
   });
   bind_tokenizer(m);
   bind_metrics(m);
+  bind_split_fit(m);
 }

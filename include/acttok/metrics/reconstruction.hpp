@@ -53,6 +53,7 @@ class reconstruction_accumulator {
   [[nodiscard]] reconstruction_error result() const;
 
  private:
+  template <class>
   friend reconstruction_error measure_reconstruction(const Eigen::Ref<const matrix_d>&,
                                                      const Eigen::Ref<const matrix_d>&);
 

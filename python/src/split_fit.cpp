@@ -1,0 +1,117 @@
+// SPDX-License-Identifier: Apache-2.0
+// acttok Python binding: the split fit (acttok/fit/split.hpp) for acttok.distributed. Each pass takes the unfitted
+// tokenizer of the paradigm as the blueprint and exchanges its statistics as JSON text, which pickles anywhere.
+#include "arrays.hpp"
+
+#include <acttok/any_tokenizer.hpp>
+#include <acttok/fit/split.hpp>
+#include <acttok/paradigms.hpp>
+
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <string>
+#include <vector>
+
+namespace acttok::python {
+namespace {
+
+namespace sf = split_fit;
+using text = std::string;
+
+/// Calls f with the blueprint's concrete tokenizer; the paradigms the split fit covers.
+template <class F>
+decltype(auto) with_splittable(const any_tokenizer& blueprint, F&& f) {
+  if (const auto* t = blueprint.get<fast>()) return f(*t);
+  if (const auto* t = blueprint.get<binning>()) return f(*t);
+  detail::raise<invalid_input>("acttok.distributed.fit: paradigm '", blueprint.name(),
+                               "' has no split fit; the split fit covers fast and binning");
+}
+
+json parse(const text& t) { return json::parse(t); }
+
+template <class Merge>
+text merge_all(const std::vector<text>& parts, Merge&& merge_two) {
+  if (parts.empty()) detail::raise<invalid_input>("acttok.distributed: no statistics to merge (an empty dataset?)");
+  json acc = parse(parts.front());
+  for (std::size_t i = 1; i < parts.size(); ++i) acc = merge_two(acc, parse(parts[i]));
+  return acc.dump();
+}
+
+}  // namespace
+
+void bind_split_fit(nb::module_& m) {
+  m.def("_split_count_steps", [](nb::handle episodes, std::size_t first_episode) {
+    const auto data = matrices_of_list(episodes, "acttok.distributed.fit");
+    nb::gil_scoped_release unlocked;
+    return sf::to_json(sf::count_steps(data, first_episode)).dump();
+  });
+  m.def("_split_merge_steps", [](const std::vector<text>& parts) {
+    return merge_all(parts, [](const json& a, const json& b) {
+      return sf::to_json(sf::merge(sf::step_count_from_json(a), sf::step_count_from_json(b)));
+    });
+  });
+  m.def("_split_tails", [](const any_tokenizer& blueprint, const text& steps, nb::handle episodes) {
+    const auto data = matrices_of_list(episodes, "acttok.distributed.fit");
+    nb::gil_scoped_release unlocked;
+    return with_splittable(blueprint, [&](const auto& tok) {
+      return sf::to_json(sf::collect_tails(tok.normalizer(), sf::step_count_from_json(parse(steps)), data)).dump();
+    });
+  });
+  m.def("_split_merge_tails", [](const std::vector<text>& parts) {
+    return merge_all(parts, [](const json& a, const json& b) {
+      return sf::to_json(sf::merge(sf::quantile_tails_from_json(a), sf::quantile_tails_from_json(b)));
+    });
+  });
+  m.def("_split_normalizer", [](const any_tokenizer& blueprint, const text& tails) {
+    return with_splittable(blueprint, [&](const auto& tok) {
+      return sf::finish_normalizer(tok.normalizer(), sf::quantile_tails_from_json(parse(tails))).to_json().dump();
+    });
+  });
+  m.def("_split_quantizer", [](const any_tokenizer& blueprint, const text& normalizer, nb::handle episodes) {
+    const auto data = matrices_of_list(episodes, "acttok.distributed.fit");
+    nb::gil_scoped_release unlocked;
+    return with_splittable(blueprint, [&](const auto& tok) {
+      return sf::fit_quantizer(tok, quantile_normalizer::from_json(parse(normalizer)), data).to_json().dump();
+    });
+  });
+  m.def("_split_merge_quantizers", [](const any_tokenizer& blueprint, const std::vector<text>& parts) {
+    return with_splittable(blueprint, [&](const auto& tok) {
+      using Q = typename std::decay_t<decltype(tok)>::quantizer_type;
+      return merge_all(parts, [](const json& a, const json& b) {
+        Q q = Q::from_json(a);
+        q.merge_fit(Q::from_json(b));
+        return q.to_json();
+      });
+    });
+  });
+  m.def("_split_sequences", [](const any_tokenizer& blueprint, const text& normalizer, const text& quantizer,
+                               nb::handle episodes) {
+    const auto data = matrices_of_list(episodes, "acttok.distributed.fit");
+    nb::gil_scoped_release unlocked;
+    return with_splittable(blueprint, [&](const auto& tok) {
+      using Q = typename std::decay_t<decltype(tok)>::quantizer_type;
+      return sf::to_json(sf::count_sequences(tok, quantile_normalizer::from_json(parse(normalizer)),
+                                             Q::from_json(parse(quantizer)), data))
+          .dump();
+    });
+  });
+  m.def("_split_merge_sequences", [](const std::vector<text>& parts) {
+    return merge_all(parts, [](const json& a, const json& b) {
+      return sf::to_json(sf::merge(sf::sequence_counts_from_json(a), sf::sequence_counts_from_json(b)));
+    });
+  });
+  m.def("_split_finish", [](const any_tokenizer& blueprint, const text& normalizer, const text& quantizer,
+                            const text& counts, unsigned threads) {
+    nb::gil_scoped_release unlocked;
+    return with_splittable(blueprint, [&](const auto& tok) {
+      using Q = typename std::decay_t<decltype(tok)>::quantizer_type;
+      return any_tokenizer(blueprint.name(),
+                           sf::finish(tok, quantile_normalizer::from_json(parse(normalizer)),
+                                      Q::from_json(parse(quantizer)), sf::sequence_counts_from_json(parse(counts)),
+                                      threads));
+    });
+  });
+}
+
+}  // namespace acttok::python

@@ -79,6 +79,7 @@ def fit(paradigm: str, episodes, *, column: str = "actions", threads: int = 0, *
     counts of identical symbol sequences) and one finish on the driver (the BPE merge loop). Covers ``fast`` and
     ``binning``; other paradigms raise InvalidInput. `threads` is the finish's thread count (0: every core)."""
     blueprint = make(paradigm, **options)
+    _acttok._split_check(blueprint)  # on the driver, before any pass
     ds = episodes_dataset(episodes, column).materialize()
     kw = {"batch_format": "numpy"}
     steps = _merged(ds.map_batches(_count_steps, fn_kwargs={"column": column}, **kw), _acttok._split_merge_steps)

@@ -41,6 +41,7 @@ text merge_all(const std::vector<text>& parts, Merge&& merge_two) {
 }  // namespace
 
 void bind_split_fit(nb::module_& m) {
+  m.def("_split_check", [](const any_tokenizer& blueprint) { with_splittable(blueprint, [](const auto&) {}); });
   m.def("_split_count_steps", [](nb::handle episodes, std::size_t first_episode) {
     const auto data = matrices_of_list(episodes, "acttok.distributed.fit");
     nb::gil_scoped_release unlocked;

@@ -10,8 +10,12 @@
 #include "acttok/tokenizer.hpp"
 
 #include <algorithm>
+#include <concepts>
 #include <cstdint>
 #include <map>
+#include <span>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 namespace acttok::split_fit {

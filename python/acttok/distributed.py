@@ -106,7 +106,7 @@ def _encode_batch(tokenizer, batch, column):
     ids, lengths = [], []
     for index, episode in zip(indices, episodes):
         try:
-            codes = tokenizer.encode_batch(tokenizer.chunk(episode))
+            codes = tokenizer.encode_batch(tokenizer.chunk(episode), threads=1)  # Ray gives the worker 1 CPU
         except Error as e:
             raise type(e)(f"acttok.distributed.encode: episode {index}: {e}") from None
         lengths.append(_np.array([len(c) for c in codes], dtype=_np.int32))

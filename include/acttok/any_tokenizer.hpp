@@ -3,6 +3,7 @@
 #pragma once
 
 #include "acttok/registry/paradigm_list.hpp"
+#include "acttok/runtime/constrained.hpp"
 
 #include <filesystem>
 #include <memory>
@@ -19,6 +20,33 @@ namespace acttok {
 
 /// A code of any paradigm: token ids (discrete codecs) or reals (continuous codes).
 using any_code = std::variant<std::vector<token_id>, std::vector<double>>;
+
+namespace detail {
+/// The codec automaton of a tokenizer, built on first use (thread-safe); a copy starts empty (it may be refitted).
+class automaton_cache {
+ public:
+  automaton_cache() = default;
+  automaton_cache(const automaton_cache&) {}
+  automaton_cache& operator=(const automaton_cache&) {
+    reset();
+    return *this;
+  }
+  template <class Tok>
+  [[nodiscard]] std::shared_ptr<const code_automaton> get(const Tok& tok) const {
+    const std::lock_guard lock(mutex_);
+    if (!value_) value_ = make_code_automaton(tok);
+    return value_;
+  }
+  void reset() {
+    const std::lock_guard lock(mutex_);
+    value_.reset();
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  mutable std::shared_ptr<const code_automaton> value_;
+};
+}  // namespace detail
 
 /// Any tokenizer<...> behind one run-time interface. Copyable (deep copy), const methods are thread-safe like the
 /// wrapped tokenizer's.
@@ -141,6 +169,46 @@ class any_tokenizer {
   /// Non-zero quantized coefficients of a normalized chunk (Stable-FAST's complexity).
   [[nodiscard]] index complexity(const matrix_d& normalized_chunk) const { return self_->complexity(normalized_chunk); }
   [[nodiscard]] json to_json() const { return self_->to_json(); }
+
+  // ---- constrained decoding (discrete paradigms) ---------------------------------------------------------------
+
+  /// The next-token constraint for chunks of horizon H and dimension D (defaults: make_symbol_target's — the
+  /// chunker's lengths and the fitted D). The codec tables are built on first use and shared by every copy until
+  /// the next fit; this call then allocates nothing.
+  /// @throws invalid_input  for a continuous paradigm, an unfitted tokenizer, or a shape no code can have
+  [[nodiscard]] code_constraint constraint(std::optional<index> horizon = std::nullopt,
+                                           std::optional<index> dims = std::nullopt) const {
+    return self_->constraint(horizon, dims);
+  }
+  /// Fills `mask` (vocab_size() entries, or + 1 for the end; see code_constraint) with the ids allowed after
+  /// `prefix`. @throws decode_error  when `prefix` itself is not allowed (naming the token and position)
+  mask_summary allowed_next(std::span<const token_id> prefix, std::optional<index> horizon, std::optional<index> dims,
+                            std::span<bool> mask) const {
+    return constraint(horizon, dims).allowed_next(prefix, mask);
+  }
+  mask_summary allowed_next(std::span<const token_id> prefix, std::optional<index> horizon, std::optional<index> dims,
+                            std::span<float> mask) const {
+    return constraint(horizon, dims).allowed_next(prefix, mask);
+  }
+  mask_summary allowed_next(std::span<const token_id> prefix, std::optional<index> horizon, std::optional<index> dims,
+                            std::span<std::uint64_t> bits) const {
+    return constraint(horizon, dims).allowed_next(prefix, bits);
+  }
+  /// Whether `code` is a whole chunk with nothing allowed after it (only the end).
+  [[nodiscard]] bool is_complete(std::span<const token_id> code, std::optional<index> horizon = std::nullopt,
+                                 std::optional<index> dims = std::nullopt) const {
+    return constraint(horizon, dims).is_complete(code);
+  }
+  /// An incremental sampler over an empty code (constraint(horizon, dims).start()).
+  [[nodiscard]] constraint_state start_constrained(std::optional<index> horizon = std::nullopt,
+                                                   std::optional<index> dims = std::nullopt) const {
+    return constraint(horizon, dims).start();
+  }
+  /// try_decode and what happened (tokenizer::decode_with_report).
+  [[nodiscard]] decoded decode_with_report(const any_code& code, const decode_options& opt = {}) const {
+    return self_->decode_with_report(code, opt);
+  }
+
   void save(const std::filesystem::path& path) const { self_->save(path); }
 
   /// The wrapped tokenizer, if it is a Tok (nullptr otherwise).
@@ -172,6 +240,8 @@ class any_tokenizer {
     [[nodiscard]] virtual std::vector<any_code> encode_batch(std::span<const matrix_d>, unsigned) const = 0;
     [[nodiscard]] virtual index out_of_range_symbols(const matrix_d&) const = 0;
     [[nodiscard]] virtual result<matrix_d> try_decode(const any_code&, const decode_options&) const = 0;
+    [[nodiscard]] virtual decoded decode_with_report(const any_code&, const decode_options&) const = 0;
+    [[nodiscard]] virtual code_constraint constraint(std::optional<index>, std::optional<index>) const = 0;
     [[nodiscard]] virtual matrix_d normalize(const matrix_d&) const = 0;
     [[nodiscard]] virtual index complexity(const matrix_d&) const = 0;
     [[nodiscard]] virtual json to_json() const = 0;
@@ -192,7 +262,10 @@ class any_tokenizer {
       else return 0;
     }
     index max_length() const override { return tok.chunker().max_length(); }
-    void fit(const dataset<double>& d, const fit_options& o) override { tok.fit(d, o); }
+    void fit(const dataset<double>& d, const fit_options& o) override {
+      tok.fit(d, o);
+      automaton.reset();
+    }
     std::vector<window> windows(const matrix_d& e) const override { return tok.windows(e); }
     std::vector<matrix_d> chunk(const matrix_d& e) const override { return tok.chunk(e); }
     any_code encode(const matrix_d& c) const override { return tok.encode(c); }
@@ -213,17 +286,43 @@ class any_tokenizer {
     index out_of_range_symbols(const matrix_d& chunk) const override { return tok.out_of_range_symbols(chunk); }
     result<matrix_d> try_decode(const any_code& code, const decode_options& o) const override {
       const auto* v = std::get_if<std::vector<value>>(&code);
-      if (v == nullptr)
-        return fail("any_tokenizer::decode: a ", std::same_as<value, token_id> ? "continuous" : "discrete",
-                    " code was given to the ", name, " tokenizer, which expects ",
-                    std::same_as<value, token_id> ? "token ids" : "real values");
+      if (v == nullptr) return wrong_kind();
       return tok.try_decode(*v, o);
+    }
+    decoded decode_with_report(const any_code& code, const decode_options& o) const override {
+      const auto* v = std::get_if<std::vector<value>>(&code);
+      if (v == nullptr) {
+        result<matrix_d> r = wrong_kind();
+        decode_report rep;
+        rep.outcome = decode_outcome::failed;
+        rep.reason = decode_reason::unusable;
+        rep.code_length = std::visit([](const auto& c) { return c.size(); }, code);
+        rep.message = r.reason();
+        return decoded{std::move(r), std::move(rep)};
+      }
+      return tok.decode_with_report(*v, o);
+    }
+    failure wrong_kind() const {
+      return fail_as(decode_reason::unusable, "any_tokenizer::decode: a ",
+                     std::same_as<value, token_id> ? "continuous" : "discrete", " code was given to the ", name,
+                     " tokenizer, which expects ", std::same_as<value, token_id> ? "token ids" : "real values");
+    }
+    code_constraint constraint(std::optional<index> horizon, std::optional<index> dims) const override {
+      constexpr std::string_view where = "any_tokenizer::constraint";
+      if constexpr (detail::constrainable<Tok>) {
+        const symbol_target target = make_symbol_target(tok, horizon, dims, where);
+        return code_constraint(automaton.get(tok), target, where);
+      } else {
+        detail::raise<invalid_input>(where, ": the ", name, " tokenizer has a continuous code; there are no tokens "
+                                     "to constrain");
+      }
     }
     matrix_d normalize(const matrix_d& x) const override { return tok.normalizer().normalize(x); }
     index complexity(const matrix_d& c) const override { return tok.complexity(c); }
     json to_json() const override { return tok.to_json(); }
     void save(const std::filesystem::path& p) const override { tok.save(p); }
     Tok tok;
+    detail::automaton_cache automaton;
   };
 
   concept_t& own() {  // copy-on-write: copies of an any_tokenizer never see each other's fits

@@ -272,6 +272,7 @@ struct layout_group_spec {
   index size = 0;
   std::vector<std::string> names{};
 };
+template <class = void>
 [[nodiscard]] inline action_layout openpi_layout(const std::vector<layout_group_spec>& real, index model_width = 32) {
   std::vector<action_group> groups;
   index next = 0;
@@ -297,6 +298,7 @@ struct layout_group_spec {
 /// One group "action" of D columns named by lerobot's features["action"]["names"], zero-padded to model_width
 /// (0: no padding).
 /// @throws invalid_input if there are no names or more names than model_width
+template <class = void>
 [[nodiscard]] inline action_layout layout_from_names(const std::vector<std::string>& names, index model_width = 0) {
   const auto d = static_cast<index>(names.size());
   if (d == 0) detail::raise<invalid_input>("layout_from_names: no names given");
@@ -306,6 +308,7 @@ struct layout_group_spec {
 /// ALOHA's 14 actions in lerobot's order and names (each arm: waist, shoulder, elbow, forearm_roll, wrist_angle,
 /// wrist_rotate, then its gripper; left arm first), grouped per arm and gripper, zero-padded to model_width as
 /// openpi's ALOHA configs do (32).
+template <class = void>
 [[nodiscard]] inline action_layout aloha_layout(index model_width = 32) {
   const auto arm = [](const std::string& side) {
     std::vector<std::string> n;

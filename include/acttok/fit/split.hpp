@@ -54,6 +54,7 @@ using sequence_counts = std::map<std::vector<symbol>, std::uint64_t>;
 
 /// Pass 1 over a part whose first episode has index `first_episode` in the whole dataset (errors name that index).
 /// @throws invalid_input on an empty part, an empty episode, mismatched D or a non-finite value
+template <class = void>
 inline step_count count_steps(const dataset<double>& part, std::size_t first_episode = 0) {
   constexpr std::string_view where = "split_fit::count_steps";
   if (part.empty()) detail::raise<invalid_input>(where, ": the part has no episodes, expected at least 1");
@@ -74,6 +75,7 @@ inline step_count count_steps(const dataset<double>& part, std::size_t first_epi
 }
 
 /// @throws invalid_input if the parts' D differ
+template <class = void>
 inline step_count merge(step_count a, const step_count& b) {
   if (a.steps == 0) return b;
   if (b.steps != 0 && a.dims != b.dims)
@@ -84,12 +86,14 @@ inline step_count merge(step_count a, const step_count& b) {
 }
 
 namespace parts {
+template <class = void>
 inline quantile_tails::side plan_side(std::uint64_t n, double q, index dims) {
   const std::size_t i = quantile_normalizer::lower_rank(n, q);
   const std::size_t bottom = std::min<std::size_t>(i + 2, n), top = n - i;
   return {top < bottom, std::min(top, bottom), std::vector<std::vector<double>>(static_cast<std::size_t>(dims))};
 }
 // Keeps the `keep` smallest (or largest) of v, ascending.
+template <class = void>
 inline void keep_tail(std::vector<double>& v, const quantile_tails::side& s) {
   if (v.size() > s.keep) {
     if (s.from_top) {
@@ -103,10 +107,12 @@ inline void keep_tail(std::vector<double>& v, const quantile_tails::side& s) {
   std::sort(v.begin(), v.end());
 }
 // The order statistic of rank r (of n) from a merged side.
+template <class = void>
 inline double rank_value(const quantile_tails::side& s, std::size_t c, std::uint64_t n, std::size_t r) {
   const auto& v = s.values[c];
   return s.from_top ? v[r - (n - v.size())] : v[r];
 }
+template <class = void>
 inline double finish_quantile(const quantile_tails::side& s, std::size_t c, std::uint64_t n, double q) {
   const std::size_t i = quantile_normalizer::lower_rank(n, q);
   const double a = rank_value(s, c, n, i);
@@ -116,6 +122,7 @@ inline double finish_quantile(const quantile_tails::side& s, std::size_t c, std:
 }  // namespace parts
 
 /// Pass 2 over a part, given the merged pass 1 of all parts.
+template <class = void>
 inline quantile_tails collect_tails(const quantile_normalizer& blueprint, const step_count& total,
                                     const dataset<double>& part) {
   quantile_tails out{total.steps, parts::plan_side(total.steps, blueprint.config().lower, total.dims),
@@ -133,6 +140,7 @@ inline quantile_tails collect_tails(const quantile_normalizer& blueprint, const 
   return out;
 }
 
+template <class = void>
 inline quantile_tails merge(quantile_tails a, const quantile_tails& b) {
   for (auto [sa, sb] : {std::pair{&a.lower, &b.lower}, std::pair{&a.upper, &b.upper}})
     for (std::size_t c = 0; c < sa->values.size(); ++c) {
@@ -145,6 +153,7 @@ inline quantile_tails merge(quantile_tails a, const quantile_tails& b) {
 
 /// The normalizer fit on all the data gives, from the merged tails of every part.
 /// @throws invalid_input if the tails do not hold every part (fewer values than the ranks need)
+template <class = void>
 inline quantile_normalizer finish_normalizer(const quantile_normalizer& blueprint, const quantile_tails& t) {
   const std::uint64_t n = t.steps;
   for (const auto* s : {&t.lower, &t.upper})
@@ -201,6 +210,7 @@ sequence_counts count_sequences(const Tok& blueprint, const quantile_normalizer&
   return out;
 }
 
+template <class = void>
 inline sequence_counts merge(sequence_counts a, const sequence_counts& b) {
   for (const auto& [seq, k] : b) a[seq] += k;
   return a;
@@ -223,17 +233,21 @@ Tok finish(const Tok& blueprint, const quantile_normalizer& n, const typename To
 
 // ---- JSON forms, for shipping statistics between processes (doubles round-trip exactly) ----------------------
 
+template <class = void>
 inline json to_json(const step_count& s) { return {{"dims", s.dims}, {"steps", s.steps}}; }
+template <class = void>
 inline step_count step_count_from_json(const json& j) {
   return {detail::get_field<index>(j, "split_fit::step_count", "dims"),
           detail::get_field<std::uint64_t>(j, "split_fit::step_count", "steps")};
 }
+template <class = void>
 inline json to_json(const quantile_tails& t) {
   auto side = [](const quantile_tails::side& s) {
     return json{{"from_top", s.from_top}, {"keep", s.keep}, {"values", s.values}};
   };
   return {{"steps", t.steps}, {"lower", side(t.lower)}, {"upper", side(t.upper)}};
 }
+template <class = void>
 inline quantile_tails quantile_tails_from_json(const json& j) {
   constexpr std::string_view where = "split_fit::quantile_tails";
   auto side = [&](const json& s) {
@@ -245,11 +259,13 @@ inline quantile_tails quantile_tails_from_json(const json& j) {
           side(detail::get_field<json>(j, where, "lower")),
           side(detail::get_field<json>(j, where, "upper"))};
 }
+template <class = void>
 inline json to_json(const sequence_counts& c) {
   json out = json::array();
   for (const auto& [seq, k] : c) out.push_back(json::array({seq, k}));
   return out;
 }
+template <class = void>
 inline sequence_counts sequence_counts_from_json(const json& j) {
   if (!j.is_array())
     detail::raise<format_error>("split_fit::sequence_counts: ", j.type_name(), ", expected an array");

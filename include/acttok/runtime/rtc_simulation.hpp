@@ -74,6 +74,7 @@ struct splice_smoothness {
 };
 
 /// @throws invalid_input if half < 2 (A-AI needs 4 rows) or the run is shorter than 4 ticks
+template <class = void>
 [[nodiscard]] inline splice_smoothness measure_splices(const rtc_trace& trace, index half = 3) {
   if (half < 2) detail::raise<invalid_input>("measure_splices: half window ", half, ", expected at least 2");
   splice_smoothness m;

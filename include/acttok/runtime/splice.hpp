@@ -40,6 +40,7 @@ concept SplicePolicy = std::copy_constructible<P> && requires(P p, const splice_
 
 namespace detail {
 /// Linear crossfade over the first w rows: row k is (1 − α) old + α new with α = (k + 1)/(w + 1).
+template <class = void>
 inline void crossfade(matrix_d& plan, const matrix_d& old_plan, index w) {
   const index rows = std::min({w, plan.rows(), old_plan.rows()});
   for (index k = 0; k < rows; ++k) {

@@ -161,7 +161,7 @@ void add_compare_command(CLI::App& app) {
                   "Training windows start every S steps; auto: 1 up to 10k training steps, sparser above")
       ->capture_default_str();
   cmd->add_option("--paradigms", o->paradigms,
-                  "Comma-separated: fast,stable-fast,vq,binning,fourier-flow,bspline (or all)")
+                  "Comma-separated registered paradigms: fast,stable-fast,vq,binning,fourier-flow,bspline,fast-hf (or all)")
       ->capture_default_str();
   cmd->add_option("--holdout", o->holdout, "Fraction of episodes held out for measuring (0: measure on the training episodes)")
       ->capture_default_str();

@@ -22,7 +22,7 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
-UNITS = ["baseline", "umbrella", "fast_round_trip", "any_tokenizer_by_name"]
+UNITS = ["baseline", "umbrella", "fast_round_trip", "fast_own_headers", "any_tokenizer_by_name"]
 TARGETS = {"umbrella": 2.0, "fast_round_trip": 5.0}
 
 

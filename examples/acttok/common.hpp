@@ -5,9 +5,9 @@
 #include "usage.hpp"
 
 #include <acttok/any_tokenizer.hpp>
+#include <acttok/core/stopwatch.hpp>
 #include <acttok/io/labeled_dataset.hpp>
 
-#include <chrono>
 #include <istream>
 #include <optional>
 #include <string>
@@ -56,17 +56,6 @@ struct synthetic_choice {
 ///         as soon as the line passes the limit (a stream without line breaks, such as /dev/zero, is never held whole)
 bool read_bounded_line(std::istream& in, std::string& line, std::size_t max_bytes, std::size_t line_number,
                        std::string_view where);
-
-/// Seconds on a steady clock since construction.
-class stopwatch {
- public:
-  [[nodiscard]] double seconds() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  }
-
- private:
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-};
 
 /// Writes `text` to `path` atomically; errors name the file.
 void write_text_file(const std::string& path, const std::string& text, std::string_view what);

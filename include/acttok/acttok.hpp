@@ -36,6 +36,7 @@
 #include "acttok/core/parallel.hpp"
 #include "acttok/core/result.hpp"
 #include "acttok/core/serialize.hpp"
+#include "acttok/core/stopwatch.hpp"
 #include "acttok/core/types.hpp"
 #include "acttok/core/window.hpp"
 #include "acttok/data/synthetic.hpp"

@@ -6,6 +6,7 @@
 #include "acttok/compare/json.hpp"
 #include "acttok/compare/report.hpp"
 #include "acttok/core/parallel.hpp"
+#include "acttok/core/stopwatch.hpp"
 #include "acttok/io/labeled_dataset.hpp"
 #include "acttok/metrics/reconstruction.hpp"
 #include "acttok/metrics/smoothness.hpp"
@@ -14,7 +15,6 @@
 #include "acttok/transform/dct.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -73,17 +73,6 @@ template <class = void>
   }
   return out;
 }
-
-/// Seconds since construction.
-class stopwatch {
- public:
-  [[nodiscard]] double seconds() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  }
-
- private:
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-};
 
 /// Runs `pass` (which processes `count` chunks) until at least `min_time` seconds have passed; chunks per second.
 template <class F>
@@ -246,7 +235,7 @@ template <class List>
 template <class List = builtin_paradigms>
 [[nodiscard]] comparison compare(const labeled_dataset& data, comparison_settings settings, std::string source = {},
                                  const comparison_progress& progress = {}) {
-  const detail::stopwatch total;
+  const stopwatch total;
   if (settings.paradigms.empty()) settings.paradigms = any_tokenizer::names<List>();
   for (const auto& name : settings.paradigms) (void)any_tokenizer::paradigm<List>(name);  // unknown names fail first
   if (settings.horizon < 1) detail::raise<invalid_input>("compare: horizon is ", settings.horizon, ", expected >= 1");

@@ -5,6 +5,12 @@
 // token ids in the fuzz_support token format (discrete paradigms) or 8-byte reals (continuous ones).
 #include "fuzz_registry.hpp"
 
+// Every paradigm is fitted before the first input, so no input's time limit pays for a fit.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  for (std::size_t i = 0; i < acttok::fuzz::registered_paradigm_count(); ++i) (void)acttok::fuzz::registered_paradigm(i);
+  return 0;
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace acttok::fuzz;
   byte_reader in(data, size);

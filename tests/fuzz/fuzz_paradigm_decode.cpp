@@ -7,7 +7,8 @@
 
 // Every paradigm is fitted before the first input, so no input's time limit pays for a fit.
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  for (std::size_t i = 0; i < acttok::fuzz::registered_paradigm_count(); ++i) (void)acttok::fuzz::registered_paradigm(i);
+  using namespace acttok::fuzz;
+  for (std::size_t i = 0; i < registered_paradigm_count(); ++i) (void)registered_paradigm(i);
   return 0;
 }
 

@@ -30,8 +30,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     attempt.emplace(tok.try_decode(code, opt));
   } catch (const acttok::invalid_input& e) {
-    // Only options a transform cannot honour (a render length) may be refused by throwing.
-    require(opt.render_length.has_value(), who, std::string("try_decode threw on valid options: ") + e.what());
+    // Only options may be refused by throwing: a render length the transform cannot honour, a horizon, dims or
+    // render length beyond the limits, or dims other than the fitted D.
+    const bool option = opt.render_length || opt.horizon || (opt.dims && *opt.dims != tok.dims());
+    require(option, who, std::string("try_decode threw on valid options: ") + e.what());
     require_reason(e.what(), who);
     return 0;
   }

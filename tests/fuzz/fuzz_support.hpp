@@ -306,7 +306,8 @@ void exercise_decode(const Tok& tok, std::span<const typename Tok::code_value> c
     // Only options may throw: a render length the transform cannot produce, or a size beyond the limits.
     const index max_rows = std::max<index>(opt.limits.chunk_length, tok.chunker().max_length());
     const bool beyond_limits = (opt.horizon && (*opt.horizon < 1 || *opt.horizon > max_rows)) ||
-                               (opt.dims && *opt.dims > opt.limits.dims);
+                               (opt.dims && *opt.dims > opt.limits.dims) ||
+                               (opt.dims && tok.dims() > 0 && *opt.dims != tok.dims());
     require(opt.render_length.has_value() || beyond_limits, who,
             std::string("try_decode threw on valid options: ") + e.what());
     require_reason(e.what(), who);

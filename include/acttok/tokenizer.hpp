@@ -475,7 +475,7 @@ class tokenizer {
       detail::raise<invalid_input>(where, ": horizon is ", *opt.horizon, ", expected in [1, ", max_rows,
                                    "] (acttok::limits::chunk_length)");
     if (opt.dims) detail::check_limit<invalid_input>(*opt.dims, opt.limits.dims, where, "dims", "dims");
-    if (opt.dims && dims_ > 0 && *opt.dims != dims_)
+    if (opt.dims && *opt.dims > 0 && dims_ > 0 && *opt.dims != dims_)
       detail::raise<invalid_input>(where, ": dims is ", *opt.dims, ", but the tokenizer was fitted on D = ", dims_,
                                    " (decode_options::dims is for a tokenizer that accepts any D)");
     if (opt.render_length)

@@ -5,6 +5,8 @@
 // All three give the same windows (checked once per dataset and level here too).
 #include <benchmark/benchmark.h>
 
+#include "shared_data.hpp"
+
 #include "acttok/chunk/complexity_targeted.hpp"
 #include "acttok/codec/direct.hpp"
 #include "acttok/io/csv.hpp"
@@ -26,7 +28,6 @@ using acttok::matrix_d;
 using measure_tokenizer = acttok::tokenizer<acttok::quantile_normalizer, acttok::complexity_targeted_chunker,
                                             acttok::dct2, acttok::scale_round, acttok::direct>;
 
-const char* const kDatasets[] = {"bridge_octo_debug", "pusht", "robosuite_panda_osc", "unitree_g1_inspire_pick_bottle"};
 
 struct prepared {
   measure_tokenizer tok;
@@ -39,7 +40,7 @@ const prepared* prepare(const std::string& name, complexity_level level) {
   static std::map<std::pair<std::string, int>, std::unique_ptr<prepared>> cache;
   auto& slot = cache[{name, static_cast<int>(level)}];
   if (slot) return slot.get();
-  const std::filesystem::path file = std::filesystem::path(ACTTOK_SHARED_DATA_DIR) / name / "actions.csv";
+  const std::filesystem::path file = acttok::bench::shared_dataset_file(name);
   if (!std::filesystem::is_regular_file(file)) return nullptr;
   const auto data = acttok::read_csv(file);
   slot = std::make_unique<prepared>();
@@ -68,7 +69,7 @@ enum class path { literal, naive, fast };
 
 // range(0): dataset index, range(1): level.
 void run(benchmark::State& state, path which) {
-  const std::string name = kDatasets[state.range(0)];
+  const std::string name = acttok::bench::shared_datasets[state.range(0)];
   const auto level = static_cast<complexity_level>(state.range(1));
   const prepared* p = prepare(name, level);
   if (p == nullptr) {

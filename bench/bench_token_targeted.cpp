@@ -4,11 +4,12 @@
 // cutting every episode at that stride (one thread).
 #include <benchmark/benchmark.h>
 
+#include "shared_data.hpp"
+
 #include "acttok/io/csv.hpp"
 #include "acttok/paradigms.hpp"
 
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -18,7 +19,6 @@ namespace {
 
 using acttok::index;
 
-const char* const kDatasets[] = {"bridge_octo_debug", "pusht", "robosuite_panda_osc", "unitree_g1_inspire_pick_bottle"};
 
 struct prepared {
   acttok::stable_fast stable;
@@ -32,10 +32,7 @@ const prepared* prepare(const std::string& name) {
   static std::map<std::string, std::unique_ptr<prepared>> cache;
   auto& slot = cache[name];
   if (slot) return slot.get();
-  // ACTTOK_DATA_DIR overrides the build's default (the shared data beside the source tree), as for the tests.
-  const char* dir = std::getenv("ACTTOK_DATA_DIR");
-  const std::filesystem::path file =
-      std::filesystem::path(dir != nullptr && *dir != '\0' ? dir : ACTTOK_SHARED_DATA_DIR) / name / "actions.csv";
+  const std::filesystem::path file = acttok::bench::shared_dataset_file(name);
   if (!std::filesystem::is_regular_file(file)) return nullptr;
   const auto data = acttok::read_csv(file);
   index steps = 0;
@@ -69,14 +66,14 @@ void run(benchmark::State& state, const Tokenizer& tok, const prepared& p, const
 
 // range(0): dataset index.
 void BM_ChunkStableFast(benchmark::State& state) {
-  const std::string name = kDatasets[state.range(0)];
+  const std::string name = acttok::bench::shared_datasets[state.range(0)];
   const prepared* p = prepare(name);
   if (p == nullptr) return state.SkipWithError(("skipped: shared dataset " + name + " is absent").c_str());
   run(state, p->stable, *p, name + " C=" + std::to_string(*p->stable.chunker().target()));
 }
 
 void BM_ChunkTokenTargeted(benchmark::State& state) {
-  const std::string name = kDatasets[state.range(0)];
+  const std::string name = acttok::bench::shared_datasets[state.range(0)];
   const prepared* p = prepare(name);
   if (p == nullptr) return state.SkipWithError(("skipped: shared dataset " + name + " is absent").c_str());
   run(state, p->targeted, *p, name + " T=" + std::to_string(*p->targeted.chunker().target()));

@@ -6,7 +6,9 @@ encode and decode of (B, H, D) batches, fit, and the Python overhead of a one-ch
     python3 bench/python/bench_python.py [--batch 1024] [--horizon 10] [--dims 7] [--fit-chunks 100000] [--reps 5]
 
 Needs the acttok package (pip install . or PYTHONPATH=<build>/python) and tests/python/requirements.txt.
-Both sides run on one core (threads=1; the engine's RAYON_NUM_THREADS=1), so ratios are per core.
+Both sides run on one core (threads=1; the engine's RAYON_NUM_THREADS=1), so ratios are per core. Every timed encode
+repetition gets a batch neither side has encoded before, as in a training pass: the engine keeps a word cache that a
+repeated batch would find warm.
 """
 from __future__ import annotations
 
@@ -49,6 +51,17 @@ def best(fn, reps: int) -> float:
     return min(times)
 
 
+def best_over(fn, inputs) -> float:
+    """The fastest of fn(x) over inputs: each repetition gets chunks of its own, as a training pass does, so that no
+    word cache (the engine keeps one) is warm from the repetition before."""
+    times = []
+    for x in inputs:
+        start = time.perf_counter()
+        fn(x)
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
 def row(name: str, ours: float, theirs: float, unit: str, target: float | None) -> None:
     ratio = theirs / ours
     goal = f"  (target >= {target:g}x)" if target else ""
@@ -71,6 +84,10 @@ def main() -> None:
     train = chunks(1, args.fit_chunks, args.horizon, args.dims)
     batch = chunks(2, args.batch, args.horizon, args.dims)
 
+    def unseen(k: int) -> list[np.ndarray]:
+        """The k-th set of timed batches, one per repetition, none encoded by either side before."""
+        return [chunks(1000 * (k + 1) + r, args.batch, args.horizon, args.dims) for r in range(args.reps)]
+
     # fit: the same chunks on both sides, one run each (it is long); the vocabularies must agree.
     start = time.perf_counter()
     ours = UniversalActionProcessor.fit(list(train), scale=10, vocab_size=args.vocab_size, threads=1)
@@ -84,20 +101,24 @@ def main() -> None:
         theirs_proc = UniversalActionProcessor.from_pretrained(d, threads=1)
     ids = ours(batch)
     same = ids == ref.encode(batch) == theirs_proc(batch)
-    print(f"chunks (B, H, D) = ({args.batch}, {args.horizon}, {args.dims}); fit on {args.fit_chunks} chunks, "
+    print(f"chunks (B, H, D) = ({args.batch}, {args.horizon}, {args.dims}), a new batch per repetition "
+          f"({args.reps}); fit on {args.fit_chunks} chunks, "
           f"vocab {args.vocab_size}; {np.mean([len(i) for i in ids]):.1f} tokens per chunk; ids identical: {same}")
     if not same:
         sys.exit("the ids differ from the reference pipeline's")
 
     row("fit", fit_ours, fit_theirs, "", 10)
-    for dtype in (np.float64, np.float32):
-        b = batch.astype(dtype)
-        enc_ours = best(lambda: ours(b), args.reps)
-        enc_loop = best(lambda: ref.encode_one_by_one(b), args.reps)
-        enc_batch = best(lambda: ref.encode(b), args.reps)
+    for k, dtype in enumerate((np.float64, np.float32)):
         name = np.dtype(dtype).name
-        row(f"encode {name} (processor loop)", enc_ours, enc_loop, "", 20)
-        row(f"encode {name} (engine encode_batch)", enc_ours, enc_batch, "", 20)
+        # each reference mode on batches of its own; acttok keeps no cache, so it runs first on the same ones
+        modes = (("processor loop", ref.encode_one_by_one), ("engine encode_batch", ref.encode))
+        for j, (mode, theirs) in enumerate(modes):
+            timed = [b.astype(dtype) for b in unseen(2 * k + j)]
+            enc_ours = best_over(ours, timed)
+            enc_theirs = best_over(theirs, timed)
+            row(f"encode {name} ({mode})", enc_ours, enc_theirs, "", 20)
+            if not all(ours(b) == theirs(b) for b in timed):
+                sys.exit(f"the ids of the timed {name} batches differ from the reference pipeline's")
     dec_ours = best(lambda: ours.decode(ids, time_horizon=args.horizon, action_dim=args.dims), args.reps)
     dec_theirs = best(lambda: ref.decode(ids, args.horizon, args.dims), args.reps)
     row("decode", dec_ours, dec_theirs, "", 20)

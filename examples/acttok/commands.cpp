@@ -54,7 +54,7 @@ struct fit_cli {
 void run_fit(const fit_cli& o) {
   const auto names = parse_paradigms(o.paradigm);
   if (names.size() != 1) throw usage_error("--paradigm: expected one paradigm, got " + std::to_string(names.size()));
-  const labeled_dataset data = load_dataset(o.data, o.synth);
+  const labeled_dataset data = load_dataset(o.data, o.synth, o.threads);
   any_tokenizer tok = any_tokenizer::make_with(
       names.front(), {{"horizon", o.horizon}, {"stride", o.stride}, {"vocab_size", o.vocab_size}, {"scale", o.scale}});
   const stopwatch sw;
@@ -86,7 +86,7 @@ struct encode_cli {
 
 void run_encode(const encode_cli& o) {
   const any_tokenizer tok = load_tokenizer(o.tokenizer);
-  const labeled_dataset data = load_dataset(o.data);
+  const labeled_dataset data = load_dataset(o.data, {}, o.threads);
   if (tok.dims() > 0 && data.dims() != tok.dims())
     detail::raise<invalid_input>("encode: ", o.data, " has ", data.dims(), " action dimensions, but the tokenizer ",
                                  o.tokenizer, " was fitted on ", tok.dims());
@@ -102,35 +102,46 @@ void run_encode(const encode_cli& o) {
     for (const window w : chunker.windows(data.episodes[k].rows())) items.push_back({k, w});
   report::progress_bar bar("encode", items.size());
   // Blocks of chunks encoded on the thread pool and written in order: output streams while large files are encoded,
-  // and the first chunk the tokenizer refuses (in file order) is the one reported.
+  // and the first chunk the tokenizer refuses (in file order) is the one reported. A block is cut into parts of
+  // consecutive chunks, each written as JSON lines into one reused buffer of its own (a part stops at its first
+  // refused chunk), so the lines are written straight to stdout without a string per chunk.
   constexpr std::size_t block = 8192;
-  std::vector<std::string> lines(std::min(block, items.size()));
-  std::vector<std::string> errors(lines.size());
-  std::string out;
+  constexpr std::size_t part = 128;
+  struct part_output {
+    std::string text;
+    std::size_t failed = 0;  // index in the block of the refused chunk, or the block's size
+    std::string error;
+  };
+  std::vector<part_output> parts((std::min(block, items.size()) + part - 1) / part);
   for (std::size_t first = 0; first < items.size(); first += block) {
     const std::size_t n = std::min(block, items.size() - first);
-    detail::parallel_for(n, o.threads, [&](std::size_t i) {
-      const item& it = items[first + i];
-      errors[i].clear();
-      try {
-        lines[i] = code_to_json(tok.encode(extract_window<double>(data.episodes[it.episode], it.w)));
-      } catch (const acttok::error& err) {
-        errors[i] = err.what();
+    const std::size_t n_parts = (n + part - 1) / part;
+    detail::parallel_for(n_parts, o.threads, [&](std::size_t k) {
+      part_output& p = parts[k];
+      p.text.clear();
+      p.failed = n;
+      for (std::size_t i = k * part, stop = std::min(n, i + part); i < stop; ++i) {
+        const item& it = items[first + i];
+        try {
+          append_code_json(p.text, tok.encode(extract_window<double>(data.episodes[it.episode], it.w)));
+        } catch (const acttok::error& err) {
+          p.failed = i;
+          p.error = err.what();
+          return;
+        }
+        p.text += '\n';
       }
     });
-    out.clear();
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!errors[i].empty()) {
-        std::fwrite(out.data(), 1, out.size(), stdout);
+    for (std::size_t k = 0; k < n_parts; ++k) {
+      const part_output& p = parts[k];
+      std::fwrite(p.text.data(), 1, p.text.size(), stdout);
+      if (p.failed != n) {
         std::fflush(stdout);
-        const item& it = items[first + i];
+        const item& it = items[first + p.failed];
         detail::raise<invalid_input>("encode: ", o.data, ": episode ", it.episode, ", chunk at step ", it.w.start,
-                                     ": ", errors[i]);
+                                     ": ", p.error);
       }
-      out += lines[i];
-      out += '\n';
     }
-    std::fwrite(out.data(), 1, out.size(), stdout);
     bar.advance(n);
   }
   std::fflush(stdout);
@@ -396,8 +407,8 @@ void add_fit_command(CLI::App& app) {
   auto o = std::make_shared<fit_cli>();
   CLI::App* cmd = app.add_subcommand("fit", "Fit one paradigm on a dataset and save the tokenizer file");
   cmd->add_option("--paradigm", o->paradigm,
-                  "fast, stable-fast, vq, binning, fourier-flow, bspline, or fast-hf (the Hugging Face compatible "
-                  "FAST, for export-hf)")
+                  "One of the registered paradigms: " + registered_paradigms() +
+                      " (fast-hf: the Hugging Face compatible FAST, for export-hf)")
       ->required();
   cmd->add_option("--data", o->data, "Dataset file (.csv, .npy, .npz, .h5/.hdf5); default: built-in synthetic data");
   cmd->add_option("--synthetic", o->synth.preset, "Built-in dataset preset when there is no --data: 7d or 14d")

@@ -17,8 +17,8 @@
 
 namespace acttok::tool {
 
-labeled_dataset load_dataset(const std::optional<std::string>& file, const synthetic_choice& synth) {
-  if (file) return read_dataset(*file);
+labeled_dataset load_dataset(const std::optional<std::string>& file, const synthetic_choice& synth, unsigned threads) {
+  if (file) return read_dataset(*file, {}, threads);
   synthetic_options opt;
   if (synth.preset == "7d") {
     opt = synthetic_options::single_arm();
@@ -56,11 +56,19 @@ std::vector<std::string> split_list(std::string_view text, std::string_view what
   return out;
 }
 
+std::string registered_paradigms(std::string_view separator) {
+  std::string joined;
+  for (const auto& n : any_tokenizer::names()) {
+    if (!joined.empty()) joined += separator;
+    joined += n;
+  }
+  return joined;
+}
+
 std::vector<std::string> parse_paradigms(std::string_view text) {
   const std::vector<std::string> registered = any_tokenizer::names();
   if (text == "all") return registered;
-  std::string known;
-  for (const auto& n : registered) known += (known.empty() ? "" : ", ") + n;
+  const std::string known = registered_paradigms();
   auto names = split_list(text, "--paradigms");
   for (std::size_t i = 0; i < names.size(); ++i) {
     const auto& n = names[i];
@@ -74,21 +82,30 @@ std::vector<std::string> parse_paradigms(std::string_view text) {
 }
 
 std::string code_to_json(const any_code& code) {
+  std::string s;
+  append_code_json(s, code);
+  return s;
+}
+
+void append_code_json(std::string& out, const any_code& code) {
   if (const auto* ids = std::get_if<std::vector<token_id>>(&code)) {
-    // The same text as nlohmann's dump ("[1,2,3]"), without building a JSON value per chunk.
-    std::string s(ids->size() * 12 + 2, '\0');
-    char* p = s.data();
+    // The same text as nlohmann's dump ("[1,2,3]"), without building a JSON value per chunk: at most 11 characters
+    // and a comma per id, written in place.
+    const std::size_t start = out.size();
+    out.resize(start + ids->size() * 12 + 2);
+    char* p = out.data() + start;
+    char* const end = out.data() + out.size();
     *p++ = '[';
     for (std::size_t i = 0; i < ids->size(); ++i) {
       if (i > 0) *p++ = ',';
-      p = std::to_chars(p, s.data() + s.size(), (*ids)[i]).ptr;
+      p = std::to_chars(p, end, (*ids)[i]).ptr;
     }
     *p++ = ']';
-    s.resize(static_cast<std::size_t>(p - s.data()));
-    return s;
+    out.resize(static_cast<std::size_t>(p - out.data()));
+    return;
   }
   // nlohmann writes doubles in shortest round-trip form, so `decode` reads back the very same reals.
-  return nlohmann::json(std::get<std::vector<double>>(code)).dump();
+  out += nlohmann::json(std::get<std::vector<double>>(code)).dump();
 }
 
 any_code code_from_json(std::string_view line, std::size_t line_number, bool discrete) {

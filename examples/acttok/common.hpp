@@ -24,10 +24,11 @@ struct synthetic_choice {
 };
 
 /// `--data FILE` read with acttok::read_dataset (CSV, .npy, .npz, HDF5), or the built-in synthetic demonstrations
-/// when `file` is empty. The returned `name` is what reports print.
+/// when `file` is empty, reading on `threads` workers (0: all cores). The returned `name` is what reports print.
 /// @throws format_error from the readers (naming file, line or dataset, and the problem); usage_error for an
 ///         unknown preset
-[[nodiscard]] labeled_dataset load_dataset(const std::optional<std::string>& file, const synthetic_choice& synth = {});
+[[nodiscard]] labeled_dataset load_dataset(const std::optional<std::string>& file, const synthetic_choice& synth = {},
+                                           unsigned threads = 0);
 
 /// Where a dataset came from, for reports: the file path, or "built-in synthetic (<preset>)".
 [[nodiscard]] std::string dataset_source(const std::optional<std::string>& file, const synthetic_choice& synth);
@@ -40,12 +41,18 @@ struct synthetic_choice {
 /// Splits "a,b , c" into {"a", "b", "c"}; empty items are a usage_error naming `what`.
 [[nodiscard]] std::vector<std::string> split_list(std::string_view text, std::string_view what);
 
+/// The registered paradigm names (any_tokenizer::names()) joined by `separator`, for help texts and messages.
+[[nodiscard]] std::string registered_paradigms(std::string_view separator = ", ");
+
 /// The paradigm names in the comparison's order, checked against any_tokenizer's list.
 /// @throws usage_error naming an unknown name and listing the known ones
 [[nodiscard]] std::vector<std::string> parse_paradigms(std::string_view text);
 
 /// One code as a one-line JSON array: token ids as integers, reals in shortest round-trip form.
 [[nodiscard]] std::string code_to_json(const any_code& code);
+
+/// Appends code_to_json(code) to `out` (no string of its own per code).
+void append_code_json(std::string& out, const any_code& code);
 
 /// Parses one line of `acttok encode` output back into a code of the tokenizer's kind (token ids or reals).
 /// @throws decode_error naming `line_number` and the problem (not JSON, not an array, a non-integer id, ...)

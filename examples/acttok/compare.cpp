@@ -187,7 +187,7 @@ void run_compare(const compare_options& o) {
   } catch (const invalid_input& e) {
     throw usage_error(e.what());
   }
-  const labeled_dataset data = load_dataset(o.data, o.synth);
+  const labeled_dataset data = load_dataset(o.data, o.synth, o.threads);
   comparison c;
   {
     const std::size_t points = axes.empty() ? s.paradigms.size() : detail::sweep_points<builtin_paradigms>(s.paradigms, axes).size();
@@ -231,7 +231,7 @@ void add_compare_command(CLI::App& app) {
                   "Training windows start every S steps; auto: 1 up to 10k training steps, sparser above")
       ->capture_default_str();
   cmd->add_option("--paradigms", o->paradigms,
-                  "Comma-separated registered paradigms: fast,stable-fast,vq,binning,fourier-flow,bspline,fast-hf (or all)")
+                  "Comma-separated registered paradigms: " + registered_paradigms(",") + " (or all)")
       ->capture_default_str();
   cmd->add_option("--holdout", o->holdout, "Fraction of episodes held out for measuring (0: measure on the training episodes)")
       ->capture_default_str();

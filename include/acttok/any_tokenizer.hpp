@@ -133,6 +133,8 @@ class any_tokenizer {
 
   void fit(const dataset<double>& data, const fit_options& opt = {}) { own().fit(data, opt); }
   [[nodiscard]] std::vector<window> windows(const matrix_d& episode) const { return self_->windows(episode); }
+  /// The consecutive chunks a runtime cuts (tokenizer::tiles).
+  [[nodiscard]] std::vector<window> tiles(const matrix_d& episode) const { return self_->tiles(episode); }
   [[nodiscard]] std::vector<matrix_d> chunk(const matrix_d& episode) const { return self_->chunk(episode); }
   [[nodiscard]] any_code encode(const matrix_d& chunk) const { return self_->encode(chunk); }
   /// Encodes many chunks on `threads` workers (0: all); results in input order.
@@ -243,6 +245,7 @@ class any_tokenizer {
     [[nodiscard]] virtual index max_length() const = 0;
     virtual void fit(const dataset<double>&, const fit_options&) = 0;
     [[nodiscard]] virtual std::vector<window> windows(const matrix_d&) const = 0;
+    [[nodiscard]] virtual std::vector<window> tiles(const matrix_d&) const = 0;
     [[nodiscard]] virtual std::vector<matrix_d> chunk(const matrix_d&) const = 0;
     [[nodiscard]] virtual any_code encode(const matrix_d&) const = 0;
     [[nodiscard]] virtual std::vector<any_code> encode_batch(std::span<const matrix_d>, unsigned) const = 0;
@@ -275,6 +278,7 @@ class any_tokenizer {
       automaton.reset();
     }
     std::vector<window> windows(const matrix_d& e) const override { return tok.windows(e); }
+    std::vector<window> tiles(const matrix_d& e) const override { return tok.tiles(e); }
     std::vector<matrix_d> chunk(const matrix_d& e) const override { return tok.chunk(e); }
     any_code encode(const matrix_d& c) const override { return tok.encode(c); }
     std::vector<any_code> encode_batch(std::span<const matrix_d> chunks, unsigned threads) const override {

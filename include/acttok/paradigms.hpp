@@ -53,6 +53,20 @@ struct fast_options {
   out_of_range symbols = out_of_range::error;  ///< coefficients beyond the fitted alphabet at encode time
 };
 
+namespace detail {
+/// The options FAST, Stable-FAST and token-targeted FAST share (normalizer, γ, BPE, out-of-range symbols), for
+/// their registry entries' `fields`.
+template <class Options, class F>
+void fast_codec_fields(Options& o, F&& f) {
+  f("scale", o.scale, "γ, the DCT coefficients' scale before rounding");
+  f("vocab_size", o.vocab_size, "BPE vocabulary, alphabet included");
+  f("min_frequency", o.min_frequency, "BPE stops when the best pair is rarer");
+  f("lower_quantile", o.normalizer.lower, "the normalizer maps this quantile to -1");
+  f("upper_quantile", o.normalizer.upper, "the normalizer maps this quantile to +1");
+  f("symbols", o.symbols, "coefficients beyond the fitted alphabet at encode: error or saturate");
+}
+}  // namespace detail
+
 /// A FAST tokenizer ready to fit.
 template <class = void>
 [[nodiscard]] inline fast make_fast(const fast_options& o = {}) {
@@ -72,12 +86,7 @@ struct fast_paradigm {
   static void fields(fast_options& o, F&& f) {
     f("horizon", o.horizon, "chunk length H");
     f("stride", o.stride, "training chunks start every stride steps");
-    f("scale", o.scale, "γ, the DCT coefficients' scale before rounding");
-    f("vocab_size", o.vocab_size, "BPE vocabulary, alphabet included");
-    f("min_frequency", o.min_frequency, "BPE stops when the best pair is rarer");
-    f("lower_quantile", o.normalizer.lower, "the normalizer maps this quantile to -1");
-    f("upper_quantile", o.normalizer.upper, "the normalizer maps this quantile to +1");
-    f("symbols", o.symbols, "coefficients beyond the fitted alphabet at encode: error or saturate");
+    detail::fast_codec_fields(o, f);
   }
 };
 
@@ -118,12 +127,7 @@ struct stable_fast_paradigm {
     f("max_length", o.chunker.max_length, "longest chunk; 0: a multiple of the initial length");
     f("target", o.chunker.target, "the complexity C; null: calibrated by fit");
     f("starts", o.chunker.starts, "window starts: valid or every_step");
-    f("scale", o.scale, "γ");
-    f("vocab_size", o.vocab_size, "BPE vocabulary, alphabet included");
-    f("min_frequency", o.min_frequency, "BPE stops when the best pair is rarer");
-    f("lower_quantile", o.normalizer.lower, "the normalizer maps this quantile to -1");
-    f("upper_quantile", o.normalizer.upper, "the normalizer maps this quantile to +1");
-    f("symbols", o.symbols, "coefficients beyond the fitted alphabet at encode: error or saturate");
+    detail::fast_codec_fields(o, f);
   }
 };
 
@@ -169,12 +173,7 @@ struct token_targeted_paradigm {
     f("target", o.chunker.target, "tokens per chunk T; null: calibrated by fit");
     f("starts", o.chunker.starts, "window starts: valid or every_step");
     f("rounds", o.chunker.rounds, "fit rounds of chunking and BPE refitting at most");
-    f("scale", o.scale, "γ");
-    f("vocab_size", o.vocab_size, "BPE vocabulary, alphabet included");
-    f("min_frequency", o.min_frequency, "BPE stops when the best pair is rarer");
-    f("lower_quantile", o.normalizer.lower, "the normalizer maps this quantile to -1");
-    f("upper_quantile", o.normalizer.upper, "the normalizer maps this quantile to +1");
-    f("symbols", o.symbols, "coefficients beyond the fitted alphabet at encode: error or saturate");
+    detail::fast_codec_fields(o, f);
   }
 };
 

@@ -134,6 +134,7 @@ class tokenizer {
     });
     const codec_fit_context ctx{dims_, quantizer_.alphabet(), opt.threads};
     if constexpr (FittableCodec<C>) codec_.fit(sequences, ctx);
+    if constexpr (CodecCountingChunker<K, C>) chunker_.count_with(codec_);
     fitted_ = true;
   }
 
@@ -152,6 +153,17 @@ class tokenizer {
     check_chunk(episode, "tokenizer::windows");
     const matrix_d normalized = normalizer_.normalize(episode);
     return chunker_.windows(normalized, measure());
+  }
+
+  /// The consecutive windows that cut a raw episode as a runtime executing its chunks one after another cuts it:
+  /// from step 0, each the chunker's own decision for the step where the previous one ended (a TilingChunker's
+  /// `tiles`; for other chunkers, detail::tile of `windows`: fixed_chunker(H, H) for fixed ones). Stitching their
+  /// decodes gives the trajectory such a runtime would execute; `acttok compare` measures held-out episodes on them.
+  [[nodiscard]] std::vector<window> tiles(const Eigen::Ref<const matrix_d>& episode) const {
+    check_chunk(episode, "tokenizer::tiles");
+    const matrix_d normalized = normalizer_.normalize(episode);
+    if constexpr (TilingChunker<K, complexity_measure>) return chunker_.tiles(normalized, measure());
+    else return detail::tile(chunker_.windows(normalized, measure()), episode.rows());
   }
 
   /// The chunks of a raw episode (raw space, padded past the end by repeating the last action).

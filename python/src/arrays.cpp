@@ -103,6 +103,12 @@ std::vector<real_view> views_of_batch(nb::handle obj, std::string_view where, st
   return views;
 }
 
+matrix_d matrix_of(nb::handle obj, std::string_view where) {
+  const any_array a = as_array(obj, where);
+  check_real(a, 2, where);
+  return view_2d(a).to_matrix();
+}
+
 std::vector<matrix_d> matrices_of_list(nb::handle obj, std::string_view where) {
   std::vector<any_array> owners;
   std::vector<real_view> views;

@@ -84,6 +84,10 @@ void check_real(const any_array& a, std::size_t ndim, std::string_view where);
 /// @throws invalid_input naming `where` and the element for anything else
 [[nodiscard]] std::vector<real_view> views_of_batch(nb::handle obj, std::string_view where, std::vector<any_array>& owners);
 
+/// An owning float64 matrix of one (N, D) array (an episode or a chunk).
+/// @throws invalid_input naming `where`, the dtype or the shape found and the one expected (check_real)
+[[nodiscard]] matrix_d matrix_of(nb::handle obj, std::string_view where);
+
 /// Owning float64 matrices from a list of (N_i, D) arrays (a dataset of episodes), or from one (N, D) array.
 [[nodiscard]] std::vector<matrix_d> matrices_of_list(nb::handle obj, std::string_view where);
 

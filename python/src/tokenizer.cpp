@@ -348,6 +348,13 @@ comparison_settings comparison_settings_of(const nlohmann::json& j, std::vector<
   return s;
 }
 
+/// Windows as a list of (start, length) tuples.
+nb::list window_tuples(const std::vector<window>& windows) {
+  nb::list out;
+  for (const window& w : windows) out.append(nb::make_tuple(w.start, w.length));
+  return out;
+}
+
 void fit_tokenizer(any_tokenizer& tok, nb::handle episodes, unsigned threads) {
   auto data = matrices_of_list(episodes, "Tokenizer.fit");
   nb::gil_scoped_release nogil;
@@ -444,31 +451,36 @@ void bind_tokenizer(nb::module_& m) {
       .def(
           "windows",
           [](const any_tokenizer& tok, nb::handle episode) {
-            const auto e = matrices_of_list(episode, "Tokenizer.windows");
-            nb::list out;
-            for (const auto& w : tok.windows(e.at(0))) out.append(nb::make_tuple(w.start, w.length));
-            return out;
+            return window_tuples(tok.windows(matrix_of(episode, "Tokenizer.windows")));
           },
           arg("episode"), "The (start, length) windows the chunker cuts from a raw (N, D) episode (measured normalized).")
       .def(
+          "tiles",
+          [](const any_tokenizer& tok, nb::handle episode) {
+            return window_tuples(tok.tiles(matrix_of(episode, "Tokenizer.tiles")));
+          },
+          arg("episode"),
+          "The consecutive (start, length) chunks a runtime cuts from a raw (N, D) episode: from step 0, each the "
+          "chunker's decision for the step where the previous one ended (what acttok compare measures).")
+      .def(
           "chunk",
           [](const any_tokenizer& tok, nb::handle episode) {
-            const auto e = matrices_of_list(episode, "Tokenizer.chunk");
+            const matrix_d e = matrix_of(episode, "Tokenizer.chunk");
             nb::list out;
-            for (auto& c : tok.chunk(e.at(0))) out.append(to_numpy(std::move(c)));
+            for (auto& c : tok.chunk(e)) out.append(to_numpy(std::move(c)));
             return out;
           },
           arg("episode"), "The training chunks of an (N, D) episode (variable lengths for Stable-FAST).")
       .def(
           "normalize",
           [](const any_tokenizer& tok, nb::handle x) {
-            return to_numpy(tok.normalize(matrices_of_list(x, "Tokenizer.normalize").at(0)));
+            return to_numpy(tok.normalize(matrix_of(x, "Tokenizer.normalize")));
           },
           arg("actions"), "Raw (N, D) actions → the normalized space the tokenizer works in.")
       .def(
           "complexity",
           [](const any_tokenizer& tok, nb::handle chunk) {
-            return tok.complexity(matrices_of_list(chunk, "Tokenizer.complexity").at(0));
+            return tok.complexity(matrix_of(chunk, "Tokenizer.complexity"));
           },
           arg("normalized_chunk"), "Non-zero quantized coefficients of a normalized chunk (Stable-FAST's measure).")
       .def("_to_json_text", [](const any_tokenizer& tok) { return tok.to_json().dump(); })

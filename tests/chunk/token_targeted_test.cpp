@@ -34,6 +34,18 @@ token_targeted without_merges(double target, index initial_length = 10, index ma
   return make_token_targeted(o);
 }
 
+// The rule at a crossing (tokens(h − 1) < T ≤ tokens(h), tokens(0) = 0) for a chunk of H rows, `at(h)` its start's
+// token count at length h: H = h when strictly closer to T, else h − 1; or max_length when T is out of reach.
+template <class F>
+void check_crossing_rule(const F& at, index H, index longest, double target) {
+  const bool kept = at(H) >= target && at(H - 1) < target;
+  const bool before = H < longest && at(H) < target && at(H + 1) >= target;
+  const bool capped = H == longest && at(H) < target;
+  CHECK((kept || before || capped));
+  if (kept && H > 1) CHECK(std::abs(at(H) - target) < std::abs(at(H - 1) - target));
+  if (before) CHECK(std::abs(at(H) - target) <= std::abs(at(H + 1) - target));
+}
+
 // Tokens of the window w of a raw episode, with the tokenizer's own codec.
 index tokens_of(const token_targeted& tok, const matrix_d& episode, window w) {
   return static_cast<index>(tok.encode(extract_window<double>(episode, w)).size());
@@ -115,16 +127,10 @@ TEST_CASE("each chunk's token count is the closest achievable to the target on s
       if (s.minCoeff() >= model.alphabet().lo && s.maxCoeff() <= model.alphabet().hi)
         CHECK(static_cast<index>(model.encode(std::span<const symbol>(s.data(), static_cast<std::size_t>(s.size())))
                                      .size()) == n[static_cast<std::size_t>(w.length)]);
-      // The rule at a crossing (tokens(h − 1) < T ≤ tokens(h), n[0] = 0): H = h when strictly closer, else h − 1;
-      // or max_length when T is out of reach.
+      // The rule at the crossing (n[0] = 0).
       const auto at = [&](index h) { return static_cast<double>(n[static_cast<std::size_t>(h)]); };
       const index H = w.length;
-      const bool kept = at(H) >= target && at(H - 1) < target;
-      const bool before = H < longest && at(H) < target && at(H + 1) >= target;
-      const bool capped = H == longest && at(H) < target;
-      CHECK((kept || before || capped));
-      if (kept && H > 1) CHECK(std::abs(at(H) - target) < std::abs(at(H - 1) - target));
-      if (before) CHECK(std::abs(at(H) - target) <= std::abs(at(H + 1) - target));
+      check_crossing_rule(at, H, longest, target);
       // Where tokens grow with h up to one past the chunk, no shorter or one longer chunk is closer to T. (Over
       // every length they do not grow: a merge can shorten a code by a token when a row is added.)
       const index last = std::min(H + 1, longest);
@@ -222,6 +228,106 @@ TEST_CASE("errors name the function, the value and the range") {
   j["count_model"]["merges"] = json::array({json::array({0, 1})});
   CHECK_THROWS_WITH_AS((void)token_targeted_chunker::from_json(j), doctest::Contains("bpe::from_json: merges[0]"),
                        acttok::format_error);
+}
+
+// The tiles of an episode of n steps run from 0 to n (or past it), one after another.
+void check_consecutive(const std::vector<window>& tiles, index n) {
+  REQUIRE_FALSE(tiles.empty());
+  CHECK(tiles.front().start == 0);
+  for (std::size_t i = 1; i < tiles.size(); ++i) CHECK(tiles[i].start == tiles[i - 1].start + tiles[i - 1].length);
+  CHECK(tiles.back().start < n);
+  CHECK(tiles.back().start + tiles.back().length >= n);
+}
+
+TEST_CASE("after fit the chunker counts with the codec: each chunk's count is its code length") {
+  const auto data = smooth_episodes(9, 30, 3);
+  // One round: the count model is the BPE of Stable-FAST's windows, the codec that of the token-targeted windows
+  // cut with it; the two differ, and the tokenizer hands its codec to the chunker.
+  // Its windows can reach a little beyond the alphabet fitted on the earlier ones: saturated, as the counter does.
+  auto tok = make_token_targeted({.chunker = {.rounds = 1}, .vocab_size = 256, .symbols = out_of_range::saturate});
+  tok.fit(data);
+  CHECK_FALSE(tok.chunker().converged());
+  CHECK(tok.chunker().count_model() == tok.codec());
+  const auto& model = tok.chunker().count_model();
+  std::size_t checked = 0;
+  for (std::size_t e = 0; e < 8; ++e) {
+    const matrix_d ep = tok.normalizer().normalize(data[e]);
+    detail::token_window_counter counter;
+    counter.reset(ep, ep.rows() + tok.chunker().max_length(), tok.transform(), tok.quantizer().scale(), model);
+    for (const window w : tok.windows(data[e])) {
+      CHECK(tokens_of(tok, data[e], w) == counter.tokens(w.start, w.length));
+      ++checked;
+    }
+  }
+  CHECK(checked > 100);
+  // The chunker alone keeps the count model of its last round.
+  token_targeted_chunker alone = tok.chunker();
+  CHECK_THROWS_WITH_AS(alone.count_with(bpe{}), "token_targeted_chunker::count_with: the codec is not fitted",
+                       acttok::invalid_input);
+}
+
+TEST_CASE("tiles: an episode cut one chunk after another, each the rule's decision at its own start") {
+  const auto data = smooth_episodes(13, 40, 3);
+  // Training windows every 3 steps: most tiles start between two window starts.
+  auto tok = make_token_targeted({.chunker = {.stride = 3}, .vocab_size = 256});
+  tok.fit(data);
+  const auto& model = tok.chunker().count_model();
+  const double target = *tok.chunker().target();
+  const index longest = tok.chunker().max_length();
+  std::size_t between = 0, checked = 0;
+  for (std::size_t e = 0; e < 10; ++e) {
+    const matrix_d ep = tok.normalizer().normalize(data[e]);
+    const auto tiles = tok.tiles(data[e]);
+    check_consecutive(tiles, ep.rows());
+    CHECK(tok.chunker().tiles(ep, tok.measure()) == tiles);
+    detail::token_window_counter counter;
+    counter.reset(ep, ep.rows() + longest, tok.transform(), tok.quantizer().scale(), model);
+    for (const window w : tiles) {
+      between += w.start % 3 != 0 ? 1U : 0U;
+      // Stable-FAST's rule at the tile's own start (as the windows test checks it at window starts).
+      const auto at = [&](index h) { return h == 0 ? 0.0 : static_cast<double>(counter.tokens(w.start, h)); };
+      const index H = w.length;
+      check_crossing_rule(at, H, longest, target);
+      ++checked;
+    }
+  }
+  CHECK(between > checked / 3);
+  // Without merges the counts are h·D (D = 3): T = 5.5 is met by 2 rows (6 tokens) from every start.
+  auto plain = without_merges(5.5);
+  plain.fit(data);
+  const auto tiles = plain.tiles(data[0]);
+  check_consecutive(tiles, data[0].rows());
+  for (std::size_t i = 0; i + 1 < tiles.size(); ++i) CHECK(tiles[i].length == 2);
+  CHECK_THROWS_WITH_AS((void)make_token_targeted().chunker().tiles(matrix_d::Zero(5, 2), tok.measure()),
+                       "token_targeted_chunker::tiles: no count model and target (call fit, as the tokenizer does)",
+                       acttok::invalid_input);
+}
+
+TEST_CASE("Stable-FAST's tiles are its windows at every step's start, taken one after another") {
+  const auto data = smooth_episodes(17, 40, 3);
+  auto sparse = make_stable_fast({.chunker = {.stride = 4}, .vocab_size = 256});
+  sparse.fit(data);
+  // The same chunker with every step a start (the target, calibrated on every chunk of the initial length, does
+  // not depend on the stride).
+  complexity_targeted_chunker::options o;
+  o.starts = chunk_starts::every_step;
+  o.target = *sparse.chunker().target();
+  const complexity_targeted_chunker every(o);
+  std::size_t differs = 0;
+  for (std::size_t e = 0; e < 10; ++e) {
+    const matrix_d ep = sparse.normalizer().normalize(data[e]);
+    const auto tiles = sparse.tiles(data[e]);
+    check_consecutive(tiles, ep.rows());
+    const auto all = every.windows(ep, sparse.measure());
+    for (const window w : tiles) CHECK(w == all[static_cast<std::size_t>(w.start)]);
+    // Tiling the sparse windows takes another start's length for a tile between two starts.
+    differs += detail::tile(sparse.windows(data[e]), ep.rows()) != tiles ? 1U : 0U;
+  }
+  CHECK(differs > 0);
+  // A fixed chunker's tiles are fixed_chunker(H, H).
+  auto fixed = make_fast({.horizon = 7, .vocab_size = 256});
+  fixed.fit(data);
+  CHECK(fixed.tiles(data[3]) == fixed_chunker(7, 7).windows(data[3].rows()));
 }
 
 }  // namespace token_targeted_test

@@ -75,6 +75,22 @@ TEST_CASE("bpe trainer: ids or words too large for 4-byte nodes fall back to 8-b
   CHECK(via_api.size() == 36);
 }
 
+TEST_CASE("bpe trainer: the merges do not depend on the order of the words") {
+  // hf_bpe::fit hands the trainer its words in hash-map order, as the HF engine does: only counts and sets decide
+  for (const unsigned seed : {5U, 6U}) {
+    CAPTURE(seed);
+    auto words = walk_words(300, 60, 10, seed);
+    bpe_train_options o{800};
+    o.threads = seed - 4;
+    const auto in_order = acttok::detail::train_bpe(std::span<const bpe_word>(words), 10, o).merges();
+    REQUIRE(in_order.size() > 300);
+    std::reverse(words.begin(), words.end());
+    CHECK(acttok::detail::train_bpe(std::span<const bpe_word>(words), 10, o).merges() == in_order);
+    std::shuffle(words.begin(), words.end(), std::mt19937(seed));
+    CHECK(acttok::detail::train_bpe(std::span<const bpe_word>(words), 10, o).merges() == in_order);
+  }
+}
+
 TEST_CASE("bpe trainer: handing the words over frees them and trains identically") {
   auto words = walk_words(200, 50, 8, 4);
   const bpe_train_options o{300};

@@ -210,3 +210,34 @@ TEST_CASE("tradeoff_chart rings the front and labels every point") {
   CHECK_THROWS_WITH_AS((void)acttok::report::tradeoff_chart({}, {{"a", "", std::nan(""), 1, false}}),
                        "report::tradeoff_chart: no point has finite coordinates", acttok::invalid_input);
 }
+
+TEST_CASE("held-out episodes are measured on the tokenizer's tiles: each chunk decided at its own start") {
+  const auto data = small_data();
+  auto s = quick({"fast", "stable-fast", "token-targeted"});
+  s.stride = 3;  // training windows every 3 steps: most tiles start between two of them
+  const acttok::comparison c = acttok::compare(data, s, "synthetic");
+  REQUIRE(c.paradigms.size() == 3);
+  acttok::comparison scratch;
+  acttok::detail::comparison_context ctx;
+  auto settings = s;
+  acttok::detail::prepare_comparison<acttok::builtin_paradigms>(data, settings, "synthetic", scratch, ctx);
+  for (const auto& r : c.paradigms) {
+    CAPTURE(r.name);
+    auto tok = acttok::any_tokenizer::make_with<acttok::builtin_paradigms>(
+        r.name, acttok::detail::comparison_options(settings, 3, ctx, json::object()));
+    tok.fit(ctx.train, acttok::fit_options{s.threads});
+    std::vector<double> lengths;
+    bool between = false;
+    for (const std::size_t e : ctx.eval)
+      for (const acttok::window w : tok.tiles(data.episodes[e])) {
+        lengths.push_back(static_cast<double>(w.length));
+        between |= w.start % 3 != 0;
+      }
+    CHECK(r.chunk_lengths == lengths);
+    if (r.name == "fast") {
+      for (const double l : lengths) CHECK(l == 8.0);  // fixed tiles of H rows, whatever the stride
+    } else {
+      CHECK(between);
+    }
+  }
+}

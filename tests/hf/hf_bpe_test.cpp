@@ -139,3 +139,39 @@ TEST_CASE("hf_bpe: malformed vocabularies and merges are format_errors naming th
   CHECK_THROWS_WITH_AS(hf_bpe(0, {{"a", 0}, {"b", 0}}, {}), doctest::Contains("expected unique ids"), format_error);
   CHECK_THROWS_WITH_AS(hf_bpe(0, {{"a", -1}}, {}), doctest::Contains("is negative"), format_error);
 }
+
+TEST_CASE("hf_bpe: the per-thread piece cache never changes what a codec encodes") {
+  // merges give a + bc for "abc"; with ignore_merges the piece is its own vocab entry
+  hf_bpe c(0, {{"a", 0}, {"b", 1}, {"c", 2}, {"ab", 3}, {"bc", 4}, {"abc", 5}, {"\xC4\x80", 6}}, {{"b", "c"}});
+  const auto text = syms(U"abc abc bcbc\x01\x01");  // pieces "abc", " abc" (Ġ skipped), " bcbc", "\x01\x01"
+  const std::vector<token_id> merged{0, 4, 0, 4, 4, 4};
+  CHECK(c.encode(text) == merged);
+  CHECK(c.encode(text) == merged);  // the pieces come from the cache now
+  hf_bpe_flags whole = c.flags();
+  whole.ignore_merges = true;
+  hf_bpe copy = c;  // shares the cached pieces until its state changes
+  copy.set_flags(whole);
+  CHECK(copy.encode(text) == std::vector<token_id>{5, 0, 4, 4, 4});  // "Ġabc" is no vocab entry
+  CHECK(c.encode(text) == merged);
+  hf_bpe_flags strict = c.flags();
+  strict.unknown_chars = hf_unknown_chars::error;  // 'Ġ' (the space) is not in the vocab
+  hf_bpe refusing = c;
+  refusing.set_flags(strict);
+  for (int i = 0; i < 2; ++i) CHECK_THROWS_AS((void)refusing.encode(text), invalid_input);
+  // moving keeps the encoding; a codec assigned another's state encodes as that one
+  hf_bpe moved = std::move(copy);
+  CHECK(moved.encode(text) == std::vector<token_id>{5, 0, 4, 4, 4});
+  copy = c;
+  CHECK(copy.encode(text) == merged);
+  // more codecs than a thread keeps caches for, used in turn: each encodes as it did alone
+  std::vector<hf_bpe> many(6, c);
+  std::vector<std::vector<token_id>> alone;
+  for (std::size_t i = 0; i < many.size(); ++i) {
+    hf_bpe_flags f = c.flags();
+    f.ignore_merges = i % 2 == 1;
+    many[i].set_flags(f);
+    alone.push_back(many[i].encode(text));
+  }
+  for (int round = 0; round < 3; ++round)
+    for (std::size_t i = 0; i < many.size(); ++i) CHECK(many[i].encode(text) == alone[i]);
+}

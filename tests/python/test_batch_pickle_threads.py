@@ -74,6 +74,23 @@ def test_stable_fast_windows_and_chunks(fitted, episodes):
     assert [c.shape[0] for c in chunks] == [n for _, n in windows]
 
 
+@pytest.mark.parametrize("paradigm", ["fast", "stable-fast", "token-targeted"])
+def test_tiles_cut_the_episode_one_chunk_after_another(fitted, episodes, paradigm):
+    tok = fitted[paradigm]
+    episode = episodes[0]
+    tiles = tok.tiles(episode)
+    starts = [s for s, _ in tiles]
+    assert starts[0] == 0 and all(b == a + n for (a, n), b in zip(tiles, starts[1:]))  # consecutive
+    assert tiles[-1][0] < len(episode) <= tiles[-1][0] + tiles[-1][1]  # the last one reaches the end
+    if paradigm == "fast":
+        assert {n for _, n in tiles} == {6}
+    else:
+        assert len({n for _, n in tiles}) > 1  # each tile's own variable length
+    assert tok.tiles(episode.tolist()) == tiles  # nested lists are read through numpy.asarray
+    with pytest.raises(acttok.InvalidInput, match=r"Tokenizer.tiles: the array has shape \(4, 3, 2\) \(3-D\), expected a 2-D"):
+        tok.tiles(np.zeros((4, 3, 2)))  # one episode, not a batch
+
+
 def test_several_python_threads(fitted, episodes):
     tok = fitted["fast-hf"]
     chunks = np.concatenate([chunks_of(episodes, 6)] * 4)

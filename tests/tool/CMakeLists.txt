@@ -167,6 +167,11 @@ acttok_tool_test(encode_hf_dir EXIT 0 ARGS encode --tokenizer ${work}/hf_dir --d
                  --stride 5 OUTPUT ${work}/hf_dir_codes.jsonl STDOUT "^\\[[0-9]")
 set_tests_properties(tool.encode_hf_file PROPERTIES FIXTURES_REQUIRED tool_hf_fit FIXTURES_SETUP tool_hf_codes)
 set_tests_properties(tool.encode_hf_dir PROPERTIES FIXTURES_REQUIRED tool_hf_dir FIXTURES_SETUP tool_hf_codes)
+# Two refused chunks in different parts of a block (encoded in parallel): the first in file order is named.
+acttok_tool_test(encode_refused_late EXIT 1 ARGS encode --tokenizer ${work}/hf.json --data ${fx}/tool_refused_late.csv
+                 --horizon 1 STDERR "^acttok: error: encode: .*tool_refused_late.csv: episode 4, chunk at step 3: .*int32"
+                 STDOUT "^\\[[0-9]")  # STDOUT last: CMake does not split a list at ';' after an unclosed '['
+set_tests_properties(tool.encode_refused_late PROPERTIES FIXTURES_REQUIRED tool_hf_fit)
 add_test(NAME tool.encode_hf_same
          COMMAND ${CMAKE_COMMAND} -E compare_files ${work}/hf_file_codes.jsonl ${work}/hf_dir_codes.jsonl)
 set_tests_properties(tool.encode_hf_same PROPERTIES FIXTURES_REQUIRED tool_hf_codes)

@@ -169,6 +169,22 @@ class complexity_targeted_chunker {
   template <class F>
   [[nodiscard]] std::vector<window> windows(const Eigen::Ref<const matrix_d>& episode, const F& measure) const;
 
+  /// Consecutive windows of one normalized episode, as a runtime cuts it: from step 0, each window is the one Part II
+  /// cuts at the step where the previous ended (every step is a start here, whatever the stride and start rule), so
+  /// each tile's length is the decision for its own start. The windows at those starts equal `windows`' at the same
+  /// starts. @throws invalid_input like windows
+  template <class F>
+  [[nodiscard]] std::vector<window> tiles(const Eigen::Ref<const matrix_d>& episode, const F& measure) const {
+    complexity_targeted_chunker every = *this;
+    every.stride_ = 1;
+    every.starts_ = chunk_starts::every_step;
+    const std::vector<window> all = every.windows(episode, measure);  // all[t].start == t
+    std::vector<window> out;
+    for (index t = 0; t < episode.rows(); t += all[static_cast<std::size_t>(t)].length)
+      out.push_back(all[static_cast<std::size_t>(t)]);
+    return out;
+  }
+
   /// The start times of an episode of n steps (see chunk_starts). @throws invalid_input if n < 1
   [[nodiscard]] std::vector<index> starts(index n) const {
     if (n < 1)

@@ -43,4 +43,18 @@ concept ThreadedCalibratedChunker =
     k.fit(normalized, complexity, threads);
   };
 
+/// A chunker that cuts an episode into consecutive chunks itself, as a runtime executing them one after another
+/// does: from step 0, each tile is the chunker's own decision for the step where the previous tile ended
+/// (Stable-FAST's and the token-targeted lengths at that start). Without it, tokenizer::tiles takes the tiles from
+/// the chunker's windows (detail::tile), which is exact for fixed chunkers.
+template <class K, class F>
+concept TilingChunker = requires(const K k, const matrix_d& episode, const F& complexity) {
+  { k.tiles(episode, complexity) } -> std::same_as<std::vector<window>>;
+};
+
+/// A chunker that measures candidate chunks with the tokenizer's own codec (the token-targeted chunker): the
+/// tokenizer hands it the fitted codec at the end of fit.
+template <class K, class C>
+concept CodecCountingChunker = requires(K k, const C& codec) { k.count_with(codec); };
+
 }  // namespace acttok

@@ -42,10 +42,15 @@ namespace policy {
 ///   after `rounds` rounds. Deterministic (a BPE fit does not depend on the thread count).
 /// - **Decode** infers H from the symbol count as for Stable-FAST (try_actions_in, tokenizer::decode).
 ///
+/// - **Tiles** (`tiles`): an episode cut as a runtime cuts it, each chunk the rule's decision at the step where the
+///   previous one ended.
+///
 /// The count model lives in the chunker (and its JSON) because the windows of an episode must be cut before the
-/// codec is fitted and at inference without the codec; when fitting converged it equals the codec, otherwise the
-/// codec is the BPE of one more round of windows. Cost per start: a DCT, a rounding and a BPE encode for each of
-/// the two or three lengths the search tries. @see docs/token-targeted.md
+/// codec is fitted and at inference without the codec. The tokenizer fits its codec on the last round's windows
+/// and then hands it to the chunker (`count_with`), which counts with it from then on: the chunks a fitted
+/// tokenizer cuts are targeted with the code lengths it emits. (When fitting converged, the codec equals the count
+/// model already.) Cost per start: a DCT, a rounding and a BPE encode for each of the two or three lengths the
+/// search tries. @see docs/token-targeted.md
 template <class = void>
 class token_targeted_chunker {
  public:
@@ -89,6 +94,23 @@ class token_targeted_chunker {
   /// @throws invalid_input if not fitted, the episode is empty or has non-finite values
   template <class F>
   [[nodiscard]] std::vector<window> windows(const Eigen::Ref<const matrix_d>& episode, const F& measure) const;
+
+  /// Consecutive windows of one normalized episode, as a runtime cuts it: from step 0, each the window `windows`'
+  /// rule cuts at the step where the previous ended (every step is a start here, whatever the stride and start
+  /// rule; detail::token_targeted_tiles). @throws invalid_input like windows
+  template <class F>
+  [[nodiscard]] std::vector<window> tiles(const Eigen::Ref<const matrix_d>& episode, const F& measure) const;
+
+  /// Counts with `codec` from now on: the tokenizer hands over its fitted codec at the end of fit, so that the
+  /// chunks it cuts afterwards are targeted with the code lengths it emits (when the fit rounds converged the codec
+  /// equals the count model already; otherwise it is the BPE of one more round of windows). The count model's
+  /// settings become the codec's. @throws invalid_input if the codec is not fitted
+  void count_with(const acttok::bpe& codec) {
+    if (codec.vocab_size() == 0)
+      detail::raise<invalid_input>("token_targeted_chunker::count_with: the codec is not fitted");
+    model_ = codec;
+    settings_ = codec.settings();
+  }
 
   /// The start times of an episode of n steps (complexity_targeted_chunker::starts). @throws invalid_input if n < 1
   [[nodiscard]] std::vector<index> starts(index n) const { return seed_.starts(n); }
@@ -268,6 +290,19 @@ std::vector<window> policy::token_targeted_chunker<U>::windows(const Eigen::Ref<
   detail::check_targeted_episode(episode, where);
   return detail::token_targeted_windows(episode, starts(episode.rows()), *target_, max_length(), initial_length(),
                                         measure.transform(), measure.quantizer().scale(), model_);
+}
+
+template <class U>
+template <class F>
+std::vector<window> policy::token_targeted_chunker<U>::tiles(const Eigen::Ref<const matrix_d>& episode,
+                                                             const F& measure) const {
+  require_dct_round<F>();
+  constexpr const char* where = "token_targeted_chunker::tiles";
+  if (!fitted())
+    detail::raise<invalid_input>(where, ": no count model and target (call fit, as the tokenizer does)");
+  detail::check_targeted_episode(episode, where);
+  return detail::token_targeted_tiles(episode, *target_, max_length(), initial_length(), measure.transform(),
+                                      measure.quantizer().scale(), model_);
 }
 
 }  // namespace acttok

@@ -189,4 +189,31 @@ template <class = void>
   return out;
 }
 
+/// The consecutive tiles of one episode, as a runtime cuts it: from t = 0, the tile at t is token_targeted_length at
+/// t (guessing the previous tile's crossing; the first guesses `first_guess`), and the next tile starts where it
+/// ends. Deterministic: each tile depends on the episode and the tiles before it alone.
+template <class = void>
+[[nodiscard]] std::vector<window> token_targeted_tiles(const Eigen::Ref<const matrix_d>& episode, double target,
+                                                       index max_length, index first_guess, const dct2& transform,
+                                                       double scale, const bpe& model) {
+  thread_local token_window_counter counter;
+  thread_local std::vector<index> known;
+  const index n = episode.rows();
+  counter.reset(episode, n - 1 + max_length, transform, scale, model);
+  std::vector<window> out;
+  index guess = first_guess;
+  for (index t = 0; t < n;) {
+    known.assign(static_cast<std::size_t>(max_length + 1), -1);
+    const auto tokens = [&](index h) {
+      index& k = known[static_cast<std::size_t>(h)];
+      if (k < 0) k = counter.tokens(t, h);
+      return k;
+    };
+    const index h = token_targeted_length(target, max_length, guess, tokens, guess);
+    out.push_back({t, h});
+    t += h;
+  }
+  return out;
+}
+
 }  // namespace acttok::detail

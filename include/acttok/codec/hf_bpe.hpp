@@ -5,7 +5,10 @@
 #include "acttok/codec/concepts.hpp"
 #include "acttok/codec/detail/bpe_engine.hpp"
 #include "acttok/codec/hf/byte_level.hpp"
+#include "acttok/codec/hf/clean_up.hpp"
+#include "acttok/codec/hf/piece_cache.hpp"
 #include "acttok/codec/hf/pretokenizer.hpp"
+#include "acttok/codec/hf/training_words.hpp"
 #include "acttok/core/error.hpp"
 #include "acttok/core/result.hpp"
 #include "acttok/core/serialize.hpp"
@@ -60,7 +63,9 @@ namespace policy {
 ///   2. the GPT-2 regex split over code points (`hf::split_gpt2`), each piece's UTF-8 bytes mapped to byte-level chars;
 ///   3. each char is looked up in the vocab; **chars not in the vocab are skipped**, exactly as the engine's BPE model
 ///      does without an unk token (models/bpe/model.rs `merge_word`) — e.g. a byte never seen in training;
-///   4. merges by rank within each piece (the shared engine, = HF `Word::merge_all`).
+///   4. merges by rank within each piece (the shared engine, = HF `Word::merge_all`); a piece's ids are kept in a
+///      per-thread cache (hf::piece_cache, 10,000 pieces per codec, like the engine's word cache), since action
+///      strings repeat their pieces.
 ///
 /// Decode: ids → token strings → ByteLevel decoder (per token: bytes when every char is byte-level, else the token's
 /// own UTF-8) → UTF-8 → code points → + min_token. `try_decode` is strict (unknown/negative id, invalid UTF-8 fail
@@ -69,7 +74,7 @@ namespace policy {
 ///
 /// Ids are the Hugging Face ids of the vocab, so a model trained on the reference emits the same ids.
 /// @see docs/hf-compatibility.md (encode, decode, fit() and the reference's quirks)
-template <class = void>
+template <class V = void>
 class hf_bpe {
  public:
   using symbol_type = symbol;
@@ -133,48 +138,12 @@ class hf_bpe {
                                    "max - min < 55296");
     min_token_ = range.lo;
 
-    // Words: byte strings of the pieces of every chunk string, with counts (BpeTrainer::feed).
-    std::unordered_map<std::string, std::uint64_t> counts;
-    std::array<bool, 256> seen{};
-    std::vector<char32_t> text;
-    for (std::size_t q = 0; q < sequences.size(); ++q) {
-      text.clear();
+    // Words: the pieces of every chunk string, counted (BpeTrainer::feed); alphabet ids 0..A−1 by code point.
+    const auto text_of = [&](std::size_t q, std::vector<char32_t>& text) {
       to_code_points(sequences[q], text, where, q);
-      hf::split_gpt2(text, [&](std::size_t first, std::size_t last) {
-        std::string bytes;
-        for (std::size_t k = first; k < last; ++k) hf::append_utf8(text[k], bytes);
-        for (const char b : bytes) seen[std::uint8_t(b)] = true;
-        ++counts[std::move(bytes)];
-      });
-    }
-
-    // Alphabet sorted by code point (compute_alphabet), ids 0..A−1.
-    std::vector<char32_t> alphabet;
-    if (opt_.full_alphabet)
-      for (std::int64_t c = 0; c <= span; ++c) alphabet.push_back(char32_t(c));
-    for (unsigned b = 0; b < 256; ++b)
-      if (seen[b]) alphabet.push_back(hf::byte_to_char(std::uint8_t(b)));
-    std::sort(alphabet.begin(), alphabet.end());
-    alphabet.erase(std::unique(alphabet.begin(), alphabet.end()), alphabet.end());
-    std::array<token_id, 256> base{};
-    for (unsigned b = 0; b < 256; ++b) {
-      const auto it = std::lower_bound(alphabet.begin(), alphabet.end(), hf::byte_to_char(std::uint8_t(b)));
-      base[b] = it != alphabet.end() && *it == hf::byte_to_char(std::uint8_t(b)) ? token_id(it - alphabet.begin()) : -1;
-    }
-
-    std::vector<detail::bpe_word> words;
-    words.reserve(counts.size());
-    for (const auto& [bytes, count] : counts) {
-      detail::bpe_word w;
-      w.count = count;
-      w.symbols.reserve(bytes.size());
-      for (const char b : bytes) w.symbols.push_back(base[std::uint8_t(b)]);
-      words.push_back(std::move(w));
-    }
-    // HashMap iteration order is arbitrary in HF; the merge sequence does not depend on it (counts and sets only),
-    // but sort anyway so acttok's own runs are reproducible to the bit.
-    std::sort(words.begin(), words.end(),
-              [](const detail::bpe_word& a, const detail::bpe_word& b) { return a.symbols < b.symbols; });
+    };
+    auto [alphabet, words] = hf::count_training_words(
+        sequences.size(), text_of, opt_.full_alphabet ? std::optional<std::int64_t>(span) : std::nullopt);
 
     detail::bpe_train_options train;
     train.vocab_size = opt_.vocab_size;
@@ -277,7 +246,10 @@ class hf_bpe {
   void set_min_token(symbol m) noexcept { min_token_ = m; }
   [[nodiscard]] const hf_bpe_options& options() const noexcept { return opt_; }
   [[nodiscard]] const hf_bpe_flags& flags() const noexcept { return flags_; }
-  void set_flags(hf_bpe_flags f) noexcept { flags_ = f; }
+  void set_flags(hf_bpe_flags f) noexcept {
+    flags_ = f;
+    cache_owner_.renew();  // ignore_merges and unknown_chars change what a piece encodes to
+  }
   /// Whether `id` names a token.
   [[nodiscard]] bool has_token(token_id id) const noexcept {
     return id >= 0 && std::size_t(id) < present_.size() && present_[std::size_t(id)];
@@ -418,45 +390,69 @@ class hf_bpe {
   }
 
   void encode_code_points(std::span<const char32_t> text, std::vector<token_id>& out, std::string_view where) const {
-    // per-thread scratch reused across pieces and chunks (the engine's encode keeps its own)
-    thread_local std::vector<token_id> base, merged;
-    thread_local std::string piece_string;
+    // per-thread scratch reused across pieces and chunks, and the thread's piece cache for this codec state (the
+    // engine's BPE caches words too)
+    thread_local std::array<std::uint8_t, 4 * hf::piece_cache<V>::max_piece_bytes> key;
+    hf::piece_cache<V>& cache = hf::piece_cache<V>::for_owner(cache_owner_);
     hf::split_gpt2(text, [&](std::size_t first, std::size_t last) {
-      base.clear();
-      for (std::size_t k = first; k < last; ++k) {
-        std::uint8_t bytes[4];
-        const int n = hf::utf8_bytes(text[k], bytes);
-        for (int b = 0; b < n; ++b) {
-          const token_id id = byte_base_[bytes[b]];
-          if (id >= 0) {
-            base.push_back(id);
-          } else if (flags_.unknown_chars == hf_unknown_chars::error) [[unlikely]] {
-            unknown_char(where, text[k], k, bytes[b]);
-          }  // else not in the vocab: skipped, as the engine does without unk
-        }
-      }
-      if (flags_.ignore_merges) {
-        // BPE::tokenize_with_cache: a piece that is itself a vocab entry is emitted whole.
-        piece_string.clear();
-        for (std::size_t k = first; k < last; ++k) {
-          std::uint8_t bytes[4];
-          const int n = hf::utf8_bytes(text[k], bytes);
-          for (int b = 0; b < n; ++b) hf::append_utf8(hf::byte_to_char(bytes[b]), piece_string);
-        }
-        if (const auto it = ids_.find(piece_string); it != ids_.end()) {
-          out.push_back(it->second);
+      // a piece of one byte is its own token already; one too long for the cache is not keyed
+      std::size_t bytes = 0;
+      const bool cacheable = last - first <= hf::piece_cache<V>::max_piece_bytes &&
+                             (last - first > 1 || text[first] >= 0x80);
+      if (cacheable) {
+        for (std::size_t k = first; k < last; ++k) bytes += std::size_t(hf::utf8_bytes(text[k], key.data() + bytes));
+        if (const auto hit = cache.find({reinterpret_cast<const char*>(key.data()), bytes})) {
+          out.insert(out.end(), hit->begin(), hit->end());
           return;
         }
       }
-      if (base.empty()) return;
-      merged.clear();
-      model_.encode(base, merged);
-      for (const token_id e : merged) out.push_back(hf_of_engine_[std::size_t(e)]);
+      const std::size_t at = out.size();
+      encode_piece(text, first, last, out, where);
+      if (cacheable)
+        cache.insert({reinterpret_cast<const char*>(key.data()), bytes}, std::span<const token_id>(out).subspan(at));
     });
   }
 
+  // One pre-tokenized piece, text[first, last): its bytes' byte-level ids merged by the engine (or, with
+  // ignore_merges, the piece's own vocab entry).
+  void encode_piece(std::span<const char32_t> text, std::size_t first, std::size_t last, std::vector<token_id>& out,
+                    std::string_view where) const {
+    thread_local std::vector<token_id> base, merged;
+    thread_local std::string piece_string;
+    base.clear();
+    for (std::size_t k = first; k < last; ++k) {
+      std::uint8_t bytes[4];
+      const int n = hf::utf8_bytes(text[k], bytes);
+      for (int b = 0; b < n; ++b) {
+        const token_id id = byte_base_[bytes[b]];
+        if (id >= 0) {
+          base.push_back(id);
+        } else if (flags_.unknown_chars == hf_unknown_chars::error) [[unlikely]] {
+          unknown_char(where, text[k], k, bytes[b]);
+        }  // else not in the vocab: skipped, as the engine does without unk
+      }
+    }
+    if (flags_.ignore_merges) {
+      // BPE::tokenize_with_cache: a piece that is itself a vocab entry is emitted whole.
+      piece_string.clear();
+      for (std::size_t k = first; k < last; ++k) {
+        std::uint8_t bytes[4];
+        const int n = hf::utf8_bytes(text[k], bytes);
+        for (int b = 0; b < n; ++b) hf::append_utf8(hf::byte_to_char(bytes[b]), piece_string);
+      }
+      if (const auto it = ids_.find(piece_string); it != ids_.end()) {
+        out.push_back(it->second);
+        return;
+      }
+    }
+    if (base.empty()) return;
+    merged.clear();
+    model_.encode(base, merged);
+    for (const token_id e : merged) out.push_back(hf_of_engine_[std::size_t(e)]);
+  }
+
   [[nodiscard]] result<std::vector<symbol>> to_symbols(std::vector<char32_t>& text, std::string_view where) const {
-    if (flags_.clean_up_tokenization_spaces) clean_up(text);
+    if (flags_.clean_up_tokenization_spaces) hf::clean_up_tokenization_spaces(text);
     std::vector<symbol> out;
     out.reserve(text.size());
     for (std::size_t i = 0; i < text.size(); ++i) {
@@ -468,25 +464,6 @@ class hf_bpe {
       out.push_back(symbol(v));
     }
     return out;
-  }
-
-  // transformers `clean_up_tokenization`: Python str.replace in this order, each left to right, non-overlapping.
-  static void clean_up(std::vector<char32_t>& text) {
-    static const std::pair<std::u32string_view, std::u32string_view> rules[] = {
-        {U" .", U"."},   {U" ?", U"?"},     {U" !", U"!"},     {U" ,", U","},     {U" ' ", U"'"},
-        {U" n't", U"n't"}, {U" 'm", U"'m"}, {U" 's", U"'s"}, {U" 've", U"'ve"}, {U" 're", U"'re"}};
-    std::u32string s(text.begin(), text.end());
-    for (const auto& [from, to] : rules) {
-      std::u32string r;
-      std::size_t pos = 0;
-      for (std::size_t hit; (hit = s.find(from, pos)) != std::u32string::npos; pos = hit + from.size()) {
-        r.append(s, pos, hit - pos);
-        r.append(to);
-      }
-      r.append(s, pos, std::u32string::npos);
-      s = std::move(r);
-    }
-    text.assign(s.begin(), s.end());
   }
 
   // Builds every derived table from (vocab, merges); validates like the engine's BpeBuilder.
@@ -588,6 +565,7 @@ class hf_bpe {
     byte_base_ = byte_base;
     decoded_ = std::move(decoded);
     decoded_offsets_ = std::move(offsets);
+    cache_owner_.renew();
   }
 
   hf_bpe_options opt_{};
@@ -602,6 +580,7 @@ class hf_bpe {
   std::array<token_id, 256> byte_base_{};              // byte → engine id of its byte-level char, −1 if absent
   std::string decoded_;                                // ByteLevel-decoded bytes of every id, concatenated
   std::vector<std::size_t> decoded_offsets_;           // id → [offsets[id], offsets[id + 1]) in decoded_
+  hf::piece_cache_owner cache_owner_;                  // this state's pieces in each thread's piece_cache
 };
 }  // namespace policy
 using hf_bpe = policy::hf_bpe<>;

@@ -54,26 +54,6 @@ template <class = void>
   return out;
 }
 
-/// Non-overlapping windows that tile an episode of `n` steps, taken from the tokenizer's own windows `all` (sorted by
-/// start; its chunker decides the lengths: fixed H, or Stable-FAST's variable ones): from step 0, each tile is the
-/// window that starts where the previous tile ended. Where no window starts there (a training stride > 1, or the
-/// end of an episode past the chunker's last start), the tile takes the length of the next window that starts later
-/// (or of the last window). For fixed chunkers this is exactly fixed_chunker(H, H); stitching the tiles' decodes
-/// gives the trajectory a policy executing the chunks one after another would produce.
-template <class = void>
-[[nodiscard]] std::vector<window> tile(const std::vector<window>& all, index n) {
-  std::vector<window> out;
-  if (all.empty()) return out;
-  std::size_t i = 0;
-  for (index next = 0; next < n;) {
-    while (i < all.size() && all[i].start < next) ++i;
-    const index length = i < all.size() ? all[i].length : all.back().length;
-    out.push_back({next, length});
-    next += length;
-  }
-  return out;
-}
-
 /// Runs `pass` (which processes `count` chunks) until at least `min_time` seconds have passed; chunks per second.
 template <class F>
 [[nodiscard]] double throughput(std::size_t count, double min_time, F&& pass) {
@@ -132,7 +112,8 @@ template <class List>
   r.vocab_size = tok.vocab_size();
   if (fitted) fitted();
 
-  // Evaluation chunks: the tiling windows of every held-out episode, in raw space.
+  // Evaluation chunks: every held-out episode cut as a runtime cuts it, one chunk after another (tokenizer::tiles),
+  // in raw space.
   struct item {
     std::size_t episode;  // index into ctx.eval
     window w;
@@ -140,7 +121,7 @@ template <class List>
   std::vector<item> items;
   for (std::size_t k = 0; k < ctx.eval.size(); ++k) {
     const matrix_d& ep = ctx.data->episodes[ctx.eval[k]];
-    for (const window w : tile(tok.windows(ep), ep.rows())) items.push_back({k, w});
+    for (const window w : tok.tiles(ep)) items.push_back({k, w});
   }
   for (std::size_t e = 0; e < ctx.train.size(); ++e) r.train_chunks += tok.windows(ctx.train[e]).size();
   std::vector<matrix_d> chunks(items.size());

@@ -120,7 +120,8 @@ template <class F>
   } catch (const format_error& e) {
     raise<format_error>(e.what(), " [file '", path.string(), "']");
   } catch (const json::exception& e) {
-    raise<format_error>(where, ": malformed content (", e.what(), ") [file '", path.string(), "']");  } catch (const std::bad_alloc&) {
+    raise<format_error>(where, ": malformed content (", e.what(), ") [file '", path.string(), "']");
+  } catch (const std::bad_alloc&) {
     raise<format_error>(where, ": out of memory building the content of '", path.string(), "'");
   }
 }

@@ -6,6 +6,7 @@
 #include "acttok/core/types.hpp"
 
 #include <algorithm>
+#include <vector>
 
 namespace acttok {
 
@@ -30,5 +31,26 @@ template <Real S>
   for (index r = real; r < w.length; ++r) out.row(r) = episode.row(n - 1);
   return out;
 }
+
+namespace detail {
+/// Non-overlapping windows that tile an episode of `n` steps, taken from a chunker's windows `all` (sorted by
+/// start): from step 0, each tile is the window that starts where the previous tile ended; where none starts there,
+/// the tile takes the length of the next window that starts later (or of the last window). For fixed chunkers this
+/// is exactly fixed_chunker(H, H). A variable-length chunker cuts its own tiles instead (TilingChunker), so that
+/// each tile is its decision for the tile's start.
+template <class = void>
+[[nodiscard]] std::vector<window> tile(const std::vector<window>& all, index n) {
+  std::vector<window> out;
+  if (all.empty()) return out;
+  std::size_t i = 0;
+  for (index next = 0; next < n;) {
+    while (i < all.size() && all[i].start < next) ++i;
+    const index length = i < all.size() ? all[i].length : all.back().length;
+    out.push_back({next, length});
+    next += length;
+  }
+  return out;
+}
+}  // namespace detail
 
 }  // namespace acttok

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <ostream>
@@ -19,7 +20,9 @@
 
 #include "acttok/core/error.hpp"
 #include "acttok/core/limits.hpp"
+#include "acttok/core/parallel.hpp"
 #include "acttok/core/types.hpp"
+#include "acttok/io/detail/csv_number.hpp"
 #include "acttok/io/labeled_dataset.hpp"
 
 namespace acttok {
@@ -103,6 +106,7 @@ inline char* format_python_repr(double v, char* out) noexcept {
 /// Parses a whole field as a non-negative integer (the `episode` and `t` columns).
 template <class = void>
 [[nodiscard]] inline bool parse_index_field(std::string_view s, std::int64_t& value) noexcept {
+  if (parse_short_index(s.data(), s.data() + s.size(), value)) return true;
   if (s.empty()) return false;
   const auto r = std::from_chars(s.data(), s.data() + s.size(), value);
   return r.ec == std::errc{} && r.ptr == s.data() + s.size() && value >= 0;
@@ -157,6 +161,36 @@ class csv_line_reader {
     return true;
   }
 
+  /// All the complete lines the buffer holds (reading another block first when it holds none), as next() returns
+  /// them, in `out` (cleared first); false at the end of the file. The views are valid until the next call.
+  bool next_lines(std::vector<std::string_view>& out) {
+    out.clear();
+    while (true) {
+      const char* const base = buffer_.data();
+      const char* last = base + end_;  // one past the last LF in [begin_, end_), or base + begin_ if none
+      while (last != base + begin_ && last[-1] != '\n') --last;
+      if (last == base + begin_) {
+        if (!eof_) {
+          refill();
+          continue;
+        }
+        if (begin_ == end_) return false;
+        last = base + end_;  // the last line, without a final newline
+      }
+      for (const char* p = base + begin_; p < last;) {
+        const auto* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(last - p)));
+        const char* const stop = nl != nullptr ? nl : last;
+        std::string_view line(p, static_cast<std::size_t>(stop - p));
+        if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+        out.push_back(line);
+        p = stop + 1;
+      }
+      begin_ = static_cast<std::size_t>(last - base);
+      lines_ += out.size();
+      return true;
+    }
+  }
+
   /// Bytes read from the file so far (to tell an empty file from a file of blank lines).
   [[nodiscard]] std::size_t bytes_read() const noexcept { return total_; }
 
@@ -193,13 +227,104 @@ class csv_line_reader {
   bool eof_ = false;
 };
 
+/// Parses the data rows of an episode CSV, one line each, into the episode and t indices and the D values, with the
+/// messages read_csv gives (the file, the line number, the field and its column, the text, what was expected).
+/// Short plain decimals take an exact fast path (parse_short_decimal); every other text goes to std::from_chars.
+template <class = void>
+class csv_row_parser {
+ public:
+  csv_row_parser(std::string_view where, std::string_view file, const std::vector<std::string>& columns)
+      : where_(where), file_(file), columns_(columns), fields_expected_(columns.size() + 2) {}
+
+  /// Parses `line` (line `line_no` of the file, not blank) into `episode`, `t` and row[0, D).
+  /// @throws format_error  a ragged row, an index that is not a non-negative integer, a value that is not a number,
+  ///                       out of the range of double, NaN or infinite
+  void parse(std::string_view line, std::size_t line_no, std::int64_t& episode, std::int64_t& t, double* row) const {
+    std::size_t field_index = 0;
+    const char* p = line.data();
+    const char* const end = p + line.size();
+    while (true) {
+      // The common case first: a short plain decimal right up to the next ',' or the end of the line.
+      if (field_index >= 2 && field_index < fields_expected_) {
+        const char* const q = parse_short_decimal_prefix(p, end, row[field_index - 2]);
+        if (q != nullptr && (q == end || *q == ',')) {
+          ++field_index;
+          if (q == end) break;
+          p = q + 1;
+          continue;
+        }
+      }
+      const char* stop = p;
+      while (stop != end && *stop != ',') ++stop;
+      if (field_index >= fields_expected_) {
+        // Too many fields: count them all so the message gives the real number.
+        std::size_t found = field_index + 1;
+        for (const char* q = stop; q != end; ++q) found += *q == ',' ? 1U : 0U;
+        raise_ragged(line_no, found);
+      }
+      const char* b = p;  // the field without the spaces and tabs around it
+      const char* e = stop;
+      while (b != e && (*b == ' ' || *b == '\t')) ++b;
+      while (e != b && (e[-1] == ' ' || e[-1] == '\t')) --e;
+      if (field_index < 2) {
+        std::int64_t& target = field_index == 0 ? episode : t;
+        const std::string_view field(b, static_cast<std::size_t>(e - b));
+        if (!parse_index_field(field, target))
+          raise<format_error>(where_, ": ", file_, ":", line_no, ": field ", field_index + 1, " (",
+                              field_index == 0 ? "episode" : "t", ") is not a non-negative integer: '",
+                              excerpt(field), "'");
+      } else if (!parse_short_decimal(b, e, row[field_index - 2])) {
+        row[field_index - 2] = parse_value(std::string_view(b, static_cast<std::size_t>(e - b)), line_no, field_index);
+      }
+      ++field_index;
+      if (stop == end) break;
+      p = stop + 1;
+    }
+    if (field_index != fields_expected_) raise_ragged(line_no, field_index);
+  }
+
+ private:
+  // Any other value text, with std::from_chars (and the reason it is refused).
+  [[nodiscard]] double parse_value(std::string_view field, std::size_t line_no, std::size_t field_index) const {
+    double v = 0.0;
+    std::string_view text = field;
+    // from_chars rejects a leading '+', which other writers emit; accept it (but not "+-1" or a lone "+").
+    if (text.size() > 1 && text.front() == '+' && text[1] != '-' && text[1] != '+') text.remove_prefix(1);
+    const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+    const std::string& column = columns_[field_index - 2];
+    if (r.ec == std::errc::result_out_of_range)
+      raise<format_error>(where_, ": ", file_, ":", line_no, ": field ", field_index + 1, " (column '", column,
+                          "') is out of the range of double: '", excerpt(field), "'");
+    if (r.ec != std::errc{} || r.ptr != text.data() + text.size() || text.empty())
+      raise<format_error>(where_, ": ", file_, ":", line_no, ": field ", field_index + 1, " (column '", column,
+                          "') is not a number: '", excerpt(field), "'");
+    if (!std::isfinite(v))
+      raise<format_error>(where_, ": ", file_, ":", line_no, ": field ", field_index + 1, " (column '", column,
+                          "') is ", std::isnan(v) ? "NaN" : "infinite", " ('", field,
+                          "'); the format allows finite values only");
+    return v;
+  }
+
+  [[noreturn]] void raise_ragged(std::size_t line_no, std::size_t found) const {
+    raise<format_error>(where_, ": ", file_, ":", line_no, ": ragged row: found ", found, " fields, expected ",
+                        fields_expected_, " (episode, t and ", columns_.size(), " action columns)");
+  }
+
+  std::string_view where_;
+  std::string_view file_;
+  const std::vector<std::string>& columns_;
+  std::size_t fields_expected_;
+};
+
 }  // namespace detail
 
 /// Reads an episode CSV file: a header `episode,t,<name>,...` (the shared data uses `a0,...,a{D-1}`), then one row
 /// per control step; episodes are contiguous with indices 0, 1, 2, ... and `t` runs 0, 1, 2, ... within each
 /// episode. Accepts LF or CRLF line ends, a UTF-8 byte-order mark, spaces around fields and blank lines at the very
-/// end. Values are parsed with std::from_chars (exact, locale-independent; the 36k×26 shared file takes well under a
-/// second).
+/// end. Values are parsed exactly and locale-independently: the same doubles as std::from_chars, short plain decimals
+/// through a fast path (detail::parse_short_decimal). The lines of each block the reader holds are parsed on the
+/// shared thread pool (core/parallel.hpp) on `threads` workers (0: all hardware threads) and checked in file order,
+/// so an error names the first bad line as a line-by-line read does.
 /// @param file  the CSV file; the dataset's name is the parent folder for `.../<set>/actions.csv`, else the stem
 /// @returns     one N_i×D episode per episode index; `columns` holds the header's names after `episode,t`
 /// @throws format_error  one line naming the file, the line number and the problem: missing or empty file, bad
@@ -208,7 +333,8 @@ class csv_line_reader {
 ///                       consecutive, a header without rows
 /// @see docs/file-formats.md (the CSV layout)
 template <class = void>
-[[nodiscard]] inline labeled_dataset read_csv(const std::filesystem::path& file, const limits& lim = {}) {
+[[nodiscard]] inline labeled_dataset read_csv(const std::filesystem::path& file, const limits& lim = {},
+                                              unsigned threads = 0) {
   constexpr std::string_view where = "acttok::read_csv";
   detail::csv_line_reader lines(file, where, lim);
   const std::string fname = file.string();
@@ -249,10 +375,14 @@ template <class = void>
   const std::size_t dims = out.columns.size();
   const std::size_t fields_expected = dims + 2;
 
-  // Rows. The current episode's values collect in one reused buffer and become a matrix when the episode ends, so
-  // each value is stored once in a fresh allocation (the copy per episode is cheap; page faults are not).
+  // Rows, one block of lines at a time (the reader's buffer): the lines are parsed on the thread pool in parts of
+  // consecutive lines, each part stopping at its first bad line; then, in file order, blank lines and the episode
+  // bookkeeping are checked and the rows appended, and a part's parse error is rethrown when its line is reached. So
+  // the problem reported is the first one in the file, with the message a line-by-line read gives.
+  // The current episode's values collect in one reused buffer and become a matrix when the episode ends, so each
+  // value is stored once in a fresh allocation (the copy per episode is cheap; page faults are not).
+  const detail::csv_row_parser<> parser(where, fname, out.columns);
   std::vector<double> current;
-  std::vector<double> row(dims);
   index current_rows = 0;
   const auto d = static_cast<index>(dims);
   const auto flush = [&] {
@@ -264,88 +394,75 @@ template <class = void>
   std::int64_t previous_t = -1;
   std::size_t line_no = 1;
   std::size_t blank_line = 0;  // first blank line not yet followed by data (blank lines are fine only at the end)
-  std::string_view line;
-  while (lines.next(line)) {
-    ++line_no;
-    if (detail::trim_field(line).empty()) {
-      if (blank_line == 0) blank_line = line_no;
-      continue;
-    }
-    if (blank_line != 0)
-      detail::raise<format_error>(where, ": ", fname, ":", blank_line, ": empty line, expected ", fields_expected,
-                                  " fields");
-    std::size_t field_index = 0;
-    std::size_t start = 0;
-    std::int64_t episode_value = 0;
-    std::int64_t t_value = 0;
-    while (true) {
-      const std::size_t comma = line.find(',', start);
-      const std::size_t stop = comma == std::string_view::npos ? line.size() : comma;
-      if (field_index >= fields_expected) {
-        // Too many fields: count them all so the message gives the real number.
-        std::size_t found = field_index + 1;
-        for (std::size_t i = stop; i < line.size(); ++i) found += line[i] == ',' ? 1U : 0U;
-        detail::raise<format_error>(where, ": ", fname, ":", line_no, ": ragged row: found ", found,
-                                    " fields, expected ", fields_expected, " (episode, t and ", dims,
-                                    " action columns)");
+  constexpr std::size_t part_lines = 1024;
+  struct part_error {
+    std::size_t at;  // index in the block of the part's first bad line
+    std::exception_ptr error;
+  };
+  std::vector<std::string_view> block;
+  std::vector<std::int64_t> episode_values, t_values;
+  std::vector<double> values;
+  std::vector<unsigned char> blank;
+  std::vector<part_error> errors;
+  while (lines.next_lines(block)) {
+    const std::size_t n = block.size();
+    const std::size_t first_line_no = line_no + 1;
+    episode_values.resize(n);
+    t_values.resize(n);
+    values.resize(n * dims);
+    blank.resize(n);
+    errors.assign((n + part_lines - 1) / part_lines, part_error{n, nullptr});
+    detail::parallel_for(errors.size(), threads, [&](std::size_t k) {
+      for (std::size_t i = k * part_lines, stop = std::min(n, i + part_lines); i < stop; ++i) {
+        blank[i] = detail::trim_field(block[i]).empty() ? 1 : 0;
+        if (blank[i] != 0) continue;
+        try {
+          parser.parse(block[i], first_line_no + i, episode_values[i], t_values[i], values.data() + i * dims);
+        } catch (...) {
+          errors[k] = {i, std::current_exception()};
+          return;
+        }
       }
-      const std::string_view field = detail::trim_field(line.substr(start, stop - start));
-      if (field_index < 2) {
-        std::int64_t& target = field_index == 0 ? episode_value : t_value;
-        if (!detail::parse_index_field(field, target))
-          detail::raise<format_error>(where, ": ", fname, ":", line_no, ": field ", field_index + 1, " (",
-                                      field_index == 0 ? "episode" : "t", ") is not a non-negative integer: '",
-                                      detail::excerpt(field), "'");
-      } else {
-        double v = 0.0;
-        std::string_view text = field;
-        // from_chars rejects a leading '+', which other writers emit; accept it (but not "+-1" or a lone "+").
-        if (text.size() > 1 && text.front() == '+' && text[1] != '-' && text[1] != '+') text.remove_prefix(1);
-        const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
-        if (r.ec == std::errc::result_out_of_range)
-          detail::raise<format_error>(where, ": ", fname, ":", line_no, ": field ", field_index + 1, " (column '",
-                                      out.columns[field_index - 2], "') is out of the range of double: '",
-                                      detail::excerpt(field), "'");
-        if (r.ec != std::errc{} || r.ptr != text.data() + text.size() || text.empty())
-          detail::raise<format_error>(where, ": ", fname, ":", line_no, ": field ", field_index + 1, " (column '",
-                                      out.columns[field_index - 2], "') is not a number: '", detail::excerpt(field),
-                                      "'");
-        if (!std::isfinite(v))
-          detail::raise<format_error>(where, ": ", fname, ":", line_no, ": field ", field_index + 1, " (column '",
-                                      out.columns[field_index - 2], "') is ", std::isnan(v) ? "NaN" : "infinite", " ('",
-                                      field, "'); the format allows finite values only");
-        row[field_index - 2] = v;
+    });
+    const auto bad = std::find_if(errors.begin(), errors.end(), [](const part_error& e) { return e.error != nullptr; });
+    const std::size_t bad_at = bad == errors.end() ? n : bad->at;
+    for (std::size_t i = 0; i < n; ++i) {
+      ++line_no;
+      if (blank[i] != 0) {
+        if (blank_line == 0) blank_line = line_no;
+        continue;
       }
-      ++field_index;
-      if (comma == std::string_view::npos) break;
-      start = comma + 1;
-    }
-    if (field_index != fields_expected)
-      detail::raise<format_error>(where, ": ", fname, ":", line_no, ": ragged row: found ", field_index,
-                                  " fields, expected ", fields_expected, " (episode, t and ", dims, " action columns)");
+      if (blank_line != 0)
+        detail::raise<format_error>(where, ": ", fname, ":", blank_line, ": empty line, expected ", fields_expected,
+                                    " fields");
+      if (i == bad_at) std::rethrow_exception(bad->error);
+      const std::int64_t episode_value = episode_values[i];
+      const std::int64_t t_value = t_values[i];
 
-    // Episode bookkeeping: indices 0, 1, 2, ... in order; t restarts at 0 and counts up by one.
-    if (episode_value == current_episode) {
-      if (t_value != previous_t + 1)
-        detail::raise<format_error>(where, ": ", fname, ":", line_no, ": t is ", t_value, " in episode ", episode_value,
-                                    ", expected ", previous_t + 1, " (steps must be consecutive)");
-    } else if (episode_value == current_episode + 1) {
-      if (t_value != 0)
-        detail::raise<format_error>(where, ": ", fname, ":", line_no, ": episode ", episode_value,
-                                    " starts at t = ", t_value, ", expected t = 0");
-      current_episode = episode_value;
-      flush();
-    } else if (current_episode < 0) {
-      detail::raise<format_error>(where, ": ", fname, ":", line_no, ": the first episode index is ", episode_value,
-                                  ", expected 0 (episodes are numbered 0, 1, 2, ...)");
-    } else {
-      detail::raise<format_error>(where, ": ", fname, ":", line_no, ": episode index ", episode_value, " follows ",
-                                  current_episode, "; episodes must be contiguous and increasing (expected ",
-                                  current_episode, " or ", current_episode + 1, ")");
+      // Episode bookkeeping: indices 0, 1, 2, ... in order; t restarts at 0 and counts up by one.
+      if (episode_value == current_episode) {
+        if (t_value != previous_t + 1)
+          detail::raise<format_error>(where, ": ", fname, ":", line_no, ": t is ", t_value, " in episode ",
+                                      episode_value, ", expected ", previous_t + 1, " (steps must be consecutive)");
+      } else if (episode_value == current_episode + 1) {
+        if (t_value != 0)
+          detail::raise<format_error>(where, ": ", fname, ":", line_no, ": episode ", episode_value,
+                                      " starts at t = ", t_value, ", expected t = 0");
+        current_episode = episode_value;
+        flush();
+      } else if (current_episode < 0) {
+        detail::raise<format_error>(where, ": ", fname, ":", line_no, ": the first episode index is ", episode_value,
+                                    ", expected 0 (episodes are numbered 0, 1, 2, ...)");
+      } else {
+        detail::raise<format_error>(where, ": ", fname, ":", line_no, ": episode index ", episode_value, " follows ",
+                                    current_episode, "; episodes must be contiguous and increasing (expected ",
+                                    current_episode, " or ", current_episode + 1, ")");
+      }
+      previous_t = t_value;
+      const double* row = values.data() + i * dims;
+      current.insert(current.end(), row, row + dims);
+      ++current_rows;
     }
-    previous_t = t_value;
-    current.insert(current.end(), row.begin(), row.end());
-    ++current_rows;
   }
   flush();
   if (out.episodes.empty()) detail::raise<format_error>(where, ": ", fname, ": the file has a header but no data rows");

@@ -31,11 +31,12 @@ namespace detail {
 
 /// read_dataset's dispatch by extension, once the file's size is within the limit.
 template <class = void>
-[[nodiscard]] inline labeled_dataset read_dataset_by_extension(const std::filesystem::path& file, const limits& lim) {
+[[nodiscard]] inline labeled_dataset read_dataset_by_extension(const std::filesystem::path& file, const limits& lim,
+                                                              unsigned threads) {
   std::string ext = file.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); });
-  if (ext == ".csv") return read_csv(file, lim);
+  if (ext == ".csv") return read_csv(file, lim, threads);
   if (ext == ".npy") return read_npy(file);
   if (ext == ".npz") return read_npz(file);
   if (ext == ".h5" || ext == ".hdf5") {
@@ -56,11 +57,13 @@ template <class = void>
 /// Reads a dataset file, choosing the reader by its extension (case-insensitive): `.csv` → read_csv, `.npy` →
 /// read_npy, `.npz` → read_npz, `.h5` / `.hdf5` → read_hdf5 (only when ACTTOK_WITH_HDF5 is defined and the program
 /// links the HDF5 C library; see acttok/io/hdf5.hpp). A regular file larger than lim.file_bytes is refused before
-/// it is read; running out of memory while reading is a format_error naming the file.
+/// it is read; running out of memory while reading is a format_error naming the file. `threads` bounds the workers
+/// of the readers that parse in parallel (CSV; 0: all hardware threads).
 /// @throws format_error  for an unknown extension (listing the known ones), for HDF5 files in a build without
 ///                       ACTTOK_WITH_HDF5 (saying how to enable it), and whatever the chosen reader throws
 template <class = void>
-[[nodiscard]] inline labeled_dataset read_dataset(const std::filesystem::path& file, const limits& lim = {}) {
+[[nodiscard]] inline labeled_dataset read_dataset(const std::filesystem::path& file, const limits& lim = {},
+                                                  unsigned threads = 0) {
   std::error_code ec;
   if (std::filesystem::is_regular_file(file, ec)) {
     const std::uintmax_t size = std::filesystem::file_size(file, ec);
@@ -69,7 +72,7 @@ template <class = void>
                                   " bytes, more than the limit of ", lim.file_bytes, " (acttok::limits::file_bytes)");
   }
   try {
-    return detail::read_dataset_by_extension(file, lim);
+    return detail::read_dataset_by_extension(file, lim, threads);
   } catch (const std::bad_alloc&) {
     detail::raise<format_error>("acttok::read_dataset: ", file.string(), ": out of memory reading the file");
   }

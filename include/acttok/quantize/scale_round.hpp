@@ -179,31 +179,31 @@ class scale_round {
     const index rows = x.rows(), cols = x.cols(), ld = x.outerStride();
     matrix_i out(rows, cols);
     const S g = static_cast<S>(scale_);
-    // Fast path, branch-free so it vectorizes: one pass checks that every rounded value is an int32 (NaN fails),
-    // the next converts and tracks the symbols' range. Anything unusual (beyond int32, outside the alphabet) is
-    // redone by the element-wise path below, which raises or saturates exactly as before, at the first offender.
+    // Fast path, branch-free so it vectorizes (SSE2 included): one pass rounds, converts and tracks whether every
+    // rounded value is an int32 (NaN is not) and the symbols' range, in S (min/max of doubles are SSE2, of int32
+    // not). Anything unusual (beyond int32, outside the alphabet) is redone by the element-wise path below, which
+    // raises or saturates exactly as before, at the first offender. A contiguous input (the common R×D chunk) is one
+    // flat run of rows·cols values, so the loop runs over the whole chunk instead of a few columns per row.
+    const bool flat = ld == cols || rows == 1;
+    const index runs = flat ? 1 : rows, run = flat ? rows * cols : cols;
     bool representable = true;
-    for (index r = 0; r < rows; ++r) {
+    S lo = std::numeric_limits<S>::infinity(), hi = -std::numeric_limits<S>::infinity();
+    for (index r = 0; r < runs; ++r) {
       const S* row = x.data() + r * ld;
-      for (index c = 0; c < cols; ++c) {
+      symbol* o = out.data() + r * run;
+      for (index c = 0; c < run; ++c) {
         const S v = round_even<S>(g * row[c]);
-        representable &= (v >= S(-2147483648.0)) & (v < S(2147483648.0));
+        const bool fits = (v >= S(-2147483648.0)) & (v < S(2147483648.0));
+        representable &= fits;
+        o[c] = static_cast<symbol>(fits ? v : S(0));  // converting a value beyond int32 would be undefined
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
       }
     }
     if (representable) {
-      symbol lo = std::numeric_limits<symbol>::max(), hi = std::numeric_limits<symbol>::min();
-      for (index r = 0; r < rows; ++r) {
-        const S* row = x.data() + r * ld;
-        symbol* o = out.data() + r * cols;
-        for (index c = 0; c < cols; ++c) {
-          const auto s = static_cast<symbol>(round_even<S>(g * row[c]));
-          o[c] = s;
-          lo = std::min(lo, s);
-          hi = std::max(hi, s);
-        }
-      }
       const bool checked = alphabet_ && mode_ != out_of_range::unchecked;
-      if (!checked || out.size() == 0 || (alphabet_->contains(lo) && alphabet_->contains(hi))) return out;
+      if (!checked || out.size() == 0) return out;
+      if (alphabet_->contains(static_cast<symbol>(lo)) && alphabet_->contains(static_cast<symbol>(hi))) return out;
     }
     for (index r = 0; r < rows; ++r) {
       for (index c = 0; c < cols; ++c) {

@@ -150,6 +150,26 @@ inline double legend(svg_canvas* c, double x, double y, double max_width, const 
   return entries.empty() ? 0.0 : cy - y + row;
 }
 
+/// A figure of one plot under its header and legend: the canvas sized for them, and the plot's box on it.
+struct legend_figure {
+  svg_canvas canvas;
+  box plot;
+};
+
+/// Draws the header and the legend across `width` and places a plot of height `plot_h` below them.
+[[nodiscard]] inline legend_figure figure_with_legend(const figure_text& text, const std::vector<legend_entry>& entries,
+                                                      double width, double plot_h) {
+  svg_canvas measure(1, 1);
+  const double header = draw_header(measure, text);
+  const double legend_h = legend(nullptr, 16 + panel_margin_left, 0, width - 90, entries);
+  legend_figure f{svg_canvas(width, header + legend_h + plot_h + panel_margin_top + panel_margin_bottom),
+                  box{16 + panel_margin_left, header + legend_h + panel_margin_top - 12,
+                      width - 32 - panel_margin_left - panel_margin_right, plot_h}};
+  draw_header(f.canvas, text);
+  legend(&f.canvas, 16 + panel_margin_left, header, width - 90, entries);
+  return f;
+}
+
 /// Fills unset colors from the palette.
 [[nodiscard]] inline series_style resolve(const std::vector<series_style>& styles, std::size_t i) {
   series_style s = i < styles.size() ? styles[i] : series_style{};
@@ -269,15 +289,7 @@ struct bins {
   }
   const auto rx = detail::finite_range(xs), ry = detail::finite_range(ys);
   if (!rx || !ry) acttok::detail::raise<invalid_input>("report::scatter_plot: no finite points to draw");
-  constexpr double width = 720, plot_h = 400;
-  svg_canvas measure(1, 1);
-  const double header = detail::draw_header(measure, text);
-  const double legend_h = detail::legend(nullptr, 16 + detail::panel_margin_left, 0, width - 90, entries);
-  svg_canvas c(width, header + legend_h + plot_h + detail::panel_margin_top + detail::panel_margin_bottom);
-  detail::draw_header(c, text);
-  detail::legend(&c, 16 + detail::panel_margin_left, header, width - 90, entries);
-  const detail::box p{16 + detail::panel_margin_left, header + legend_h + detail::panel_margin_top - 12,
-                      width - 32 - detail::panel_margin_left - detail::panel_margin_right, plot_h};
+  auto [c, p] = detail::figure_with_legend(text, entries, 720, 400);
   const auto integral = [](const std::vector<double>& v) {
     return std::all_of(v.begin(), v.end(), [](double x) { return !std::isfinite(x) || x == std::round(x); });
   };
@@ -293,7 +305,7 @@ struct bins {
       if (std::isfinite(s.x[k]) && std::isfinite(s.y[k]))
         c.circle(sx(s.x[k]), sy(s.y[k]), 2.8, style.color, style.opacity < 1.0 ? style.opacity : 0.35);
   }
-  return c;
+  return std::move(c);  // a structured binding is not moved from implicitly
 }
 
 /// A grid of line plots with one shared legend (series i has style i in every panel), e.g. original against

@@ -47,15 +47,7 @@ struct tradeoff_point {
   for (const auto& name : series) entries.push_back({name, {color(name), 1.5, "", 1.0}, true});
   entries.push_back({"Pareto front", {"#222222", 1.5, "5 3", 1.0}, false});
 
-  constexpr double width = 760, plot_h = 420;
-  svg_canvas measure(1, 1);
-  const double header = detail::draw_header(measure, text);
-  const double legend_h = detail::legend(nullptr, 16 + detail::panel_margin_left, 0, width - 90, entries);
-  svg_canvas c(width, header + legend_h + plot_h + detail::panel_margin_top + detail::panel_margin_bottom);
-  detail::draw_header(c, text);
-  detail::legend(&c, 16 + detail::panel_margin_left, header, width - 90, entries);
-  const detail::box box{16 + detail::panel_margin_left, header + legend_h + detail::panel_margin_top - 12,
-                        width - 32 - detail::panel_margin_left - detail::panel_margin_right, plot_h};
+  auto [c, box] = detail::figure_with_legend(text, entries, 760, 420);
   const auto [xlo, xhi] = *detail::finite_range(xs);
   const auto [ylo, yhi] = *detail::finite_range(ys);
   const tick_set xt = nice_ticks(std::min(0.0, xlo), xhi, 7);
@@ -80,7 +72,7 @@ struct tradeoff_point {
     if (p.front) c.ring(px, py, 7.5, {"#222222", 1.4, 1.0, ""});
     if (!p.label.empty()) c.text(px + 9, py - 6, p.label, {10.0, text_anchor::start, "#444444", false, 0.0});
   }
-  return c;
+  return std::move(c);  // a structured binding is not moved from implicitly
 }
 
 }  // namespace acttok::report

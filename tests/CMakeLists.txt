@@ -1,8 +1,15 @@
 # SPDX-License-Identifier: Apache-2.0
 find_package(doctest 2.4 REQUIRED)
 
+# The run-time registry (any_tokenizer's paradigms) is compiled once for every test program, by the library's own
+# explicit-instantiation mode, rather than by each test area that uses it.
+add_library(acttok_test_registry_instance STATIC instantiate_paradigms.cpp)
+target_link_libraries(acttok_test_registry_instance PUBLIC acttok::acttok)
+target_compile_definitions(acttok_test_registry_instance PUBLIC ACTTOK_EXTERN_TEMPLATES)
+acttok_project_target(acttok_test_registry_instance)
+
 add_library(acttok_test_main OBJECT main.cpp)
-target_link_libraries(acttok_test_main PUBLIC acttok::acttok doctest::doctest)
+target_link_libraries(acttok_test_main PUBLIC acttok::acttok acttok_test_registry_instance doctest::doctest)
 acttok_project_target(acttok_test_main)
 
 # One test executable per area directory (tests/<area>/*_test.cpp), so a broken area does not block the others.

@@ -491,3 +491,11 @@ policy::any_tokenizer<V> policy::any_tokenizer<V>::from_json(const json& file) {
 }
 
 }  // namespace acttok
+
+// The opt-in explicit-instantiation mode (acttok/extern_templates.hpp): with ACTTOK_EXTERN_TEMPLATES, the built-in
+// registry is compiled only by the translation unit that writes ACTTOK_INSTANTIATE_PARADIGMS(), whichever acttok
+// header a translation unit includes.
+#ifdef ACTTOK_EXTERN_TEMPLATES
+extern template std::vector<acttok::any_tokenizer::paradigm_entry>
+acttok::any_tokenizer::paradigms<acttok::builtin_paradigms>();
+#endif

@@ -2,7 +2,7 @@
 // acttok: the opt-in explicit-instantiation mode, for programs where many translation units include acttok.
 #pragma once
 
-#include "acttok/any_tokenizer.hpp"
+#include "acttok/any_tokenizer.hpp"  // declares the registry extern under ACTTOK_EXTERN_TEMPLATES
 
 /// Header-only by default: each translation unit compiles what it uses. A program with many translation units that
 /// pick paradigms at run time can compile the built-in paradigms once instead:
@@ -16,8 +16,3 @@
   template std::vector<acttok::any_tokenizer::paradigm_entry>             \
   acttok::any_tokenizer::paradigms<acttok::builtin_paradigms>();          \
   static_assert(true, "ACTTOK_INSTANTIATE_PARADIGMS() takes a semicolon")
-
-#ifdef ACTTOK_EXTERN_TEMPLATES
-extern template std::vector<acttok::any_tokenizer::paradigm_entry>
-acttok::any_tokenizer::paradigms<acttok::builtin_paradigms>();
-#endif

@@ -205,6 +205,13 @@ class token_targeted_chunker {
                   "token_targeted alias), or use complexity_targeted_chunker with other transforms");
   }
 
+  /// @throws invalid_input if not fitted, or the episode is empty or has non-finite values
+  void check_ready(const Eigen::Ref<const matrix_d>& episode, const char* where) const {
+    if (!fitted())
+      detail::raise<invalid_input>(where, ": no count model and target (call fit, as the tokenizer does)");
+    detail::check_targeted_episode(episode, where);
+  }
+
   template <class F>
   [[nodiscard]] detail::episode_windows all_windows(const dataset<double>& normalized, const F& measure,
                                                     const acttok::bpe& model, double target, unsigned threads) const {
@@ -284,10 +291,7 @@ template <class F>
 std::vector<window> policy::token_targeted_chunker<U>::windows(const Eigen::Ref<const matrix_d>& episode,
                                                                const F& measure) const {
   require_dct_round<F>();
-  constexpr const char* where = "token_targeted_chunker::windows";
-  if (!fitted())
-    detail::raise<invalid_input>(where, ": no count model and target (call fit, as the tokenizer does)");
-  detail::check_targeted_episode(episode, where);
+  check_ready(episode, "token_targeted_chunker::windows");
   return detail::token_targeted_windows(episode, starts(episode.rows()), *target_, max_length(), initial_length(),
                                         measure.transform(), measure.quantizer().scale(), model_);
 }
@@ -297,10 +301,7 @@ template <class F>
 std::vector<window> policy::token_targeted_chunker<U>::tiles(const Eigen::Ref<const matrix_d>& episode,
                                                              const F& measure) const {
   require_dct_round<F>();
-  constexpr const char* where = "token_targeted_chunker::tiles";
-  if (!fitted())
-    detail::raise<invalid_input>(where, ": no count model and target (call fit, as the tokenizer does)");
-  detail::check_targeted_episode(episode, where);
+  check_ready(episode, "token_targeted_chunker::tiles");
   return detail::token_targeted_tiles(episode, *target_, max_length(), initial_length(), measure.transform(),
                                       measure.quantizer().scale(), model_);
 }

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // A second translation unit using the run-time registry without compiling it.
-#include <acttok/acttok.hpp>
+#include <acttok/any_tokenizer.hpp>  // not the umbrella: this header alone declares the registry extern
 
 #include <cstddef>
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// The test programs use acttok's explicit-instantiation mode (ACTTOK_EXTERN_TEMPLATES): the paradigms behind
-// any_tokenizer are compiled here once, instead of by every test area that makes or loads one by name. A static
-// library member, so a test program that never asks for the registry links none of it.
+// The test and fuzz programs use acttok's explicit-instantiation mode (ACTTOK_EXTERN_TEMPLATES): the paradigms
+// behind any_tokenizer are compiled here once, instead of by every test area or fuzz target that makes or loads one
+// by name. A static library member, so a program that never asks for the registry links none of it.
 #include "acttok/extern_templates.hpp"
 
 ACTTOK_INSTANTIATE_PARADIGMS();

@@ -40,7 +40,9 @@ foreach(area IN LISTS ACTTOK_TEST_AREAS)
   if(reads_shared_data)
     add_test(NAME ${area} COMMAND ${target} --test-suite-exclude=shared_data)
     add_test(NAME ${area}.shared_data COMMAND ${target} --test-suite=shared_data)
-    set_tests_properties(${area}.shared_data PROPERTIES SKIP_RETURN_CODE 77)
+    # COST: ctest -j starts the costly entries first, so the longest (the real-data cases, minutes under the
+    # sanitizers) do not run alone at the end
+    set_tests_properties(${area}.shared_data PROPERTIES SKIP_RETURN_CODE 77 COST 100)
   else()
     add_test(NAME ${area} COMMAND ${target})
   endif()
@@ -61,7 +63,9 @@ foreach(source IN LISTS ACTTOK_COMPILE_FAIL)
   target_link_libraries(compile_fail_${name} PRIVATE acttok::acttok)
   add_test(NAME compile_fail.${name}
            COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target compile_fail_${name})
-  set_tests_properties(compile_fail.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${expect}")
+  # RESOURCE_LOCK: two builds in one build folder at once would share Ninja's logs
+  set_tests_properties(compile_fail.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${expect}"
+                                                       RESOURCE_LOCK acttok_build_folder)
 endforeach()
 
 # Consumer projects: add_subdirectory, and install + find_package, each configured and built from scratch.
@@ -80,6 +84,7 @@ add_test(NAME consumer.extern_templates
          COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumers/extern_templates
                  -DBINARY=${consumer_dir}/extern_templates -DACTTOK_DIR=${PROJECT_SOURCE_DIR} -DEXTERN_TEMPLATES=ON
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumers/build_consumer.cmake)
+set_tests_properties(consumer.subdirectory consumer.extern_templates PROPERTIES COST 100)  # each compiles a project
 set_tests_properties(consumer.install PROPERTIES FIXTURES_SETUP acttok_installed)
 set_tests_properties(consumer.find_package PROPERTIES FIXTURES_REQUIRED acttok_installed)
 

@@ -6,12 +6,14 @@
 
 #include <doctest/doctest.h>
 
-TEST_CASE("real-time chunking: projection splices have lower A-VI and A-AI than naive splices on the shared data") {
-  bool any = false;
+TEST_CASE("real-time chunking: projection splices have lower A-VI and A-AI than naive splices on the shared data" *
+          acttok::test::needs_shared_data) {
   for (const char* name : acttok::test::shared_dataset_names) {
     const auto file = acttok::test::shared_dataset(name);
-    if (!file) continue;
-    any = true;
+    if (!file) {
+      acttok::test::skip_missing_dataset(name);
+      continue;
+    }
     const auto data = acttok::read_csv(*file);
     acttok::study::rtc_study_options opt;
     opt.max_episodes = 12;  // the study program runs every episode (docs/runtime.md)
@@ -29,5 +31,4 @@ TEST_CASE("real-time chunking: projection splices have lower A-VI and A-AI than 
       CHECK(r.projection.a_ai < r.naive.a_ai);
     }
   }
-  if (!any) MESSAGE("skipped: no shared datasets (set ACTTOK_DATA_DIR or place them in ../shared/data)");
 }

@@ -163,53 +163,66 @@ template <class Tokens>
   return std::abs(current - target) < std::abs(previous - target) ? h : std::max<index>(h - 1, 1);
 }
 
-/// token_targeted_length for every start of one episode, each start guessing the previous start's crossing h
-/// (neighbouring windows are alike, so usually two or three lengths are encoded per start); the first guesses
-/// `first_guess`. Deterministic: the guesses depend on the episode alone.
+/// token_targeted_length start by start over one episode: each start guesses the previous start's crossing h
+/// (neighbouring windows are alike, so usually two or three lengths are encoded per start; the first start guesses
+/// `first_guess`) and encodes each of its lengths at most once. Deterministic: a start's length depends on the
+/// episode and the starts asked before it alone. One per thread: the buffers are reused across episodes.
+class token_length_search {
+ public:
+  /// Prepares the episode; windows may reach `rows` rows (past its end: copies of the last row).
+  void reset(const Eigen::Ref<const matrix_d>& episode, index rows, double target, index max_length,
+             index first_guess, const dct2& transform, double scale, const bpe& model) {
+    counter_.reset(episode, rows, transform, scale, model);
+    target_ = target;
+    max_length_ = max_length;
+    guess_ = first_guess;
+  }
+
+  /// The length of the window at start t (t + max_length ≤ the rows given to reset).
+  [[nodiscard]] index length_at(index t) {
+    known_.assign(static_cast<std::size_t>(max_length_ + 1), -1);  // tokens(h) at this start; -1: not yet encoded
+    const auto tokens = [&](index h) {
+      index& k = known_[static_cast<std::size_t>(h)];
+      if (k < 0) k = counter_.tokens(t, h);
+      return k;
+    };
+    return token_targeted_length(target_, max_length_, guess_, tokens, guess_);
+  }
+
+ private:
+  token_window_counter counter_;
+  std::vector<index> known_;
+  double target_ = 0.0;
+  index max_length_ = 1;
+  index guess_ = 1;
+};
+
+/// The window at every start of one episode (token_length_search).
 template <class = void>
 [[nodiscard]] std::vector<window> token_targeted_windows(const Eigen::Ref<const matrix_d>& episode,
                                                          const std::vector<index>& starts, double target,
                                                          index max_length, index first_guess, const dct2& transform,
                                                          double scale, const bpe& model) {
-  thread_local token_window_counter counter;
-  thread_local std::vector<index> known;  // tokens(h) at the current start; -1: not yet encoded
-  counter.reset(episode, starts.back() + max_length, transform, scale, model);
+  thread_local token_length_search search;
+  search.reset(episode, starts.back() + max_length, target, max_length, first_guess, transform, scale, model);
   std::vector<window> out;
   out.reserve(starts.size());
-  index guess = first_guess;
-  for (const index t : starts) {
-    known.assign(static_cast<std::size_t>(max_length + 1), -1);
-    const auto tokens = [&](index h) {
-      index& k = known[static_cast<std::size_t>(h)];
-      if (k < 0) k = counter.tokens(t, h);
-      return k;
-    };
-    out.push_back({t, token_targeted_length(target, max_length, guess, tokens, guess)});
-  }
+  for (const index t : starts) out.push_back({t, search.length_at(t)});
   return out;
 }
 
-/// The consecutive tiles of one episode, as a runtime cuts it: from t = 0, the tile at t is token_targeted_length at
-/// t (guessing the previous tile's crossing; the first guesses `first_guess`), and the next tile starts where it
-/// ends. Deterministic: each tile depends on the episode and the tiles before it alone.
+/// The consecutive tiles of one episode, as a runtime cuts it: from t = 0, the tile at t has the length
+/// token_length_search finds there, and the next tile starts where it ends.
 template <class = void>
 [[nodiscard]] std::vector<window> token_targeted_tiles(const Eigen::Ref<const matrix_d>& episode, double target,
                                                        index max_length, index first_guess, const dct2& transform,
                                                        double scale, const bpe& model) {
-  thread_local token_window_counter counter;
-  thread_local std::vector<index> known;
+  thread_local token_length_search search;
   const index n = episode.rows();
-  counter.reset(episode, n - 1 + max_length, transform, scale, model);
+  search.reset(episode, n - 1 + max_length, target, max_length, first_guess, transform, scale, model);
   std::vector<window> out;
-  index guess = first_guess;
   for (index t = 0; t < n;) {
-    known.assign(static_cast<std::size_t>(max_length + 1), -1);
-    const auto tokens = [&](index h) {
-      index& k = known[static_cast<std::size_t>(h)];
-      if (k < 0) k = counter.tokens(t, h);
-      return k;
-    };
-    const index h = token_targeted_length(target, max_length, guess, tokens, guess);
+    const index h = search.length_at(t);
     out.push_back({t, h});
     t += h;
   }

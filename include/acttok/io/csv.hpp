@@ -273,7 +273,9 @@ class csv_row_parser {
           raise<format_error>(where_, ": ", file_, ":", line_no, ": field ", field_index + 1, " (",
                               field_index == 0 ? "episode" : "t", ") is not a non-negative integer: '",
                               excerpt(field), "'");
-      } else if (!parse_short_decimal(b, e, row[field_index - 2])) {
+      } else if (const bool trimmed = b != p || e != stop;
+                 !trimmed || !parse_short_decimal(b, e, row[field_index - 2])) {
+        // the fast path has already failed on an untrimmed field's very bytes; a trimmed one gets its own try
         row[field_index - 2] = parse_value(std::string_view(b, static_cast<std::size_t>(e - b)), line_no, field_index);
       }
       ++field_index;

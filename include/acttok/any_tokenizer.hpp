@@ -5,6 +5,7 @@
 #include "acttok/registry/paradigm_list.hpp"
 #include "acttok/runtime/constrained.hpp"
 
+#include <concepts>
 #include <filesystem>
 #include <memory>
 #include <mutex>
@@ -12,6 +13,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -378,8 +380,36 @@ template <class P>
          kind_of("codec") == Tok::codec_type::kind;
 }
 
+/// Stands for the built-in paradigm P in the parts of the explicit-instantiation mode that do not compile it
+/// (ACTTOK_INSTANTIATE_PARADIGMS_PART): its entry is empty, and each part has one of its own.
+template <class P, int Part>
+struct outside_part {};
+
 template <class P>
-[[nodiscard]] any_tokenizer::paradigm_entry entry_of() {
+inline constexpr bool is_outside_part = false;
+template <class P, int Part>
+inline constexpr bool is_outside_part<outside_part<P, Part>> = true;
+
+/// The position of P in a paradigm_list.
+template <class P, class... L>
+[[nodiscard]] consteval int index_in(paradigm_list<L...>) {
+  int i = 0;
+  (void)((std::same_as<P, L> ? true : (++i, false)) || ...);
+  return i;
+}
+
+/// P in part `Part` of `Parts` (round robin over builtin_paradigms), outside_part<P, Part> in the other parts.
+template <class P, int Part, int Parts>
+using in_part = std::conditional_t<index_in<P>(builtin_paradigms{}) % Parts == Part, P, outside_part<P, Part>>;
+
+/// The registry's list in part `Part`: every built-in paradigm in part 0, none (a list of each part's own) after it.
+template <int Part>
+struct empty_part : paradigm_list<> {};
+template <int Part>
+using registry_in_part = std::conditional_t<Part == 0, builtin_paradigms, empty_part<Part>>;
+
+template <class P>
+[[nodiscard]] any_tokenizer::paradigm_entry make_entry() {
   using Tok = typename P::tokenizer_type;
   using options = paradigm_option_set<P>;
   any_tokenizer::paradigm_entry e;
@@ -402,6 +432,16 @@ template <class P>
       return any_tokenizer(std::string(P::name), P::load_directory(dir));
     };
   return e;
+}
+
+/// The registry entry of descriptor P (empty for an outside_part).
+template <class P>
+[[nodiscard]] any_tokenizer::paradigm_entry entry_of() {
+  if constexpr (is_outside_part<P>) {
+    return {};
+  } else {
+    return make_entry<P>();
+  }
 }
 
 /// The entry whose policy kinds the file's "tokenizer" object names, or nullptr.
@@ -493,9 +533,13 @@ policy::any_tokenizer<V> policy::any_tokenizer<V>::from_json(const json& file) {
 }  // namespace acttok
 
 // The opt-in explicit-instantiation mode (acttok/extern_templates.hpp): with ACTTOK_EXTERN_TEMPLATES, the built-in
-// registry is compiled only by the translation unit that writes ACTTOK_INSTANTIATE_PARADIGMS(), whichever acttok
-// header a translation unit includes.
+// registry and each built-in paradigm behind it are compiled only by the translation units that write
+// ACTTOK_INSTANTIATE_PARADIGMS() or its parts, whichever acttok header a translation unit includes.
 #ifdef ACTTOK_EXTERN_TEMPLATES
 extern template std::vector<acttok::any_tokenizer::paradigm_entry>
 acttok::any_tokenizer::paradigms<acttok::builtin_paradigms>();
+#define ACTTOK_DETAIL_EXTERN_ENTRY(P, ...) \
+  extern template acttok::any_tokenizer::paradigm_entry acttok::detail::entry_of<acttok::P>();
+ACTTOK_BUILTIN_PARADIGMS(ACTTOK_DETAIL_EXTERN_ENTRY, )
+#undef ACTTOK_DETAIL_EXTERN_ENTRY
 #endif

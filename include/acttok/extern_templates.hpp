@@ -8,11 +8,22 @@
 /// pick paradigms at run time can compile the built-in paradigms once instead:
 ///   1. define ACTTOK_EXTERN_TEMPLATES for every translation unit of the program (CMake:
 ///      `target_compile_definitions(app PRIVATE ACTTOK_EXTERN_TEMPLATES)`); they then declare the run-time registry
-///      `extern template` and leave every paradigm behind any_tokenizer (make, load, names) uncompiled;
+///      and each built-in paradigm behind it `extern template` and leave them uncompiled;
 ///   2. write `ACTTOK_INSTANTIATE_PARADIGMS()` at global scope in one .cpp file of the program, which compiles them
-///      there.
-/// Forgetting step 2 is a link error naming acttok::any_tokenizer::paradigms, not a silent fallback.
-#define ACTTOK_INSTANTIATE_PARADIGMS()                                    \
-  template std::vector<acttok::any_tokenizer::paradigm_entry>             \
-  acttok::any_tokenizer::paradigms<acttok::builtin_paradigms>();          \
-  static_assert(true, "ACTTOK_INSTANTIATE_PARADIGMS() takes a semicolon")
+///      there; or, to spread that compile over several cores, `ACTTOK_INSTANTIATE_PARADIGMS_PART(k, n)` in n .cpp
+///      files, k = 0, 1, …, n − 1 (part k compiles the paradigms at positions k, k + n, … of builtin_paradigms, and
+///      part 0 the registry too).
+/// Forgetting step 2 (or a part) is a link error naming acttok::any_tokenizer::paradigms or
+/// acttok::detail::entry_of<the paradigm>, not a silent fallback.
+#define ACTTOK_INSTANTIATE_PARADIGMS() ACTTOK_INSTANTIATE_PARADIGMS_PART(0, 1)
+
+#define ACTTOK_INSTANTIATE_PARADIGMS_PART(part, parts)                                                            \
+  static_assert(0 <= (part) && (part) < (parts), "ACTTOK_INSTANTIATE_PARADIGMS_PART(k, n) needs 0 <= k < n");   \
+  template std::vector<acttok::any_tokenizer::paradigm_entry>                                                     \
+  acttok::any_tokenizer::paradigms<acttok::detail::registry_in_part<(part)>>();                                   \
+  ACTTOK_BUILTIN_PARADIGMS(ACTTOK_DETAIL_INSTANTIATE_ENTRY, (part), (parts))                                     \
+  static_assert(true, "ACTTOK_INSTANTIATE_PARADIGMS_PART() takes a semicolon")
+
+#define ACTTOK_DETAIL_INSTANTIATE_ENTRY(P, part, parts)   \
+  template acttok::any_tokenizer::paradigm_entry     \
+  acttok::detail::entry_of<acttok::detail::in_part<acttok::P, part, parts>>();

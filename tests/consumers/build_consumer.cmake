@@ -1,6 +1,7 @@
 # Configures, builds and runs one consumer project: -DSOURCE, -DBINARY, and -DACTTOK_DIR or -DPREFIX.
-# -DEXTERN_TEMPLATES=ON also checks that only instantiate.cpp compiled the paradigms (the explicit-instantiation
-# mode): the other objects must reference acttok::any_tokenizer::paradigms without defining it.
+# -DEXTERN_TEMPLATES=ON also checks that only instantiate.cpp and instantiate_part1.cpp compiled the paradigms (the
+# explicit-instantiation mode, in two parts): the other objects must reference the registry and the paradigms'
+# entries without defining them; part 0 defines the registry, each part some paradigm's entry.
 file(REMOVE_RECURSE ${BINARY})
 set(args -S ${SOURCE} -B ${BINARY} -DCMAKE_BUILD_TYPE=Release)
 if(DEFINED ACTTOK_DIR)
@@ -25,18 +26,23 @@ endforeach()
 if(EXTERN_TEMPLATES)
   find_program(NM nm REQUIRED)
   set(objects ${BINARY}/CMakeFiles/consumer.dir)
-  foreach(object IN ITEMS main.cpp fit_by_name.cpp instantiate.cpp)
+  foreach(object IN ITEMS main.cpp fit_by_name.cpp instantiate.cpp instantiate_part1.cpp)
     execute_process(COMMAND ${NM} -C ${objects}/${object}.o OUTPUT_VARIABLE symbols RESULT_VARIABLE rc)
     if(NOT rc EQUAL 0)
       message(FATAL_ERROR "consumer ${SOURCE}: nm ${object}.o failed (${rc})")
     endif()
-    string(REGEX MATCH "[0-9a-f]+ [TW] [^\n]*acttok::(policy::)?any_tokenizer(<void>)?::paradigms<" defined "${symbols}")
-    if(object STREQUAL "instantiate.cpp" AND NOT defined)
-      message(FATAL_ERROR "consumer ${SOURCE}: instantiate.cpp.o does not define the paradigm registry")
-    elseif(NOT object STREQUAL "instantiate.cpp" AND defined)
+    set(defined_at "[0-9a-f]+ [TW] [^\n]*")
+    string(REGEX MATCH "${defined_at}acttok::(policy::)?any_tokenizer(<void>)?::paradigms<acttok::paradigm_list<"
+           registry "${symbols}")
+    string(REGEX MATCH "${defined_at}acttok::detail::make_entry<" paradigm "${symbols}")
+    if(object STREQUAL "instantiate.cpp" AND NOT registry)
+      message(FATAL_ERROR "consumer ${SOURCE}: instantiate.cpp.o (part 0) does not define the paradigm registry")
+    elseif(object MATCHES "^instantiate" AND NOT paradigm)
+      message(FATAL_ERROR "consumer ${SOURCE}: ${object}.o does not define the entry of any paradigm")
+    elseif(NOT object MATCHES "^instantiate" AND (registry OR paradigm))
       message(FATAL_ERROR "consumer ${SOURCE}: ${object}.o compiled the paradigm registry despite "
-                          "ACTTOK_EXTERN_TEMPLATES: ${defined}")
+                          "ACTTOK_EXTERN_TEMPLATES: ${registry}${paradigm}")
     endif()
   endforeach()
-  message(STATUS "consumer ${SOURCE}: only instantiate.cpp compiled the paradigms")
+  message(STATUS "consumer ${SOURCE}: only the two instantiation parts compiled the paradigms")
 endif()

@@ -12,11 +12,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 set(ACTTOK_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 # The targets that make or load paradigms by name share one instrumented instantiation of the registry (the
 # explicit-instantiation mode, as the test programs use it); a target that never asks links none of it.
-add_library(acttok_fuzz_registry_instance STATIC ${CMAKE_CURRENT_SOURCE_DIR}/../instantiate_paradigms.cpp)
-target_link_libraries(acttok_fuzz_registry_instance PUBLIC acttok::acttok)
-target_compile_definitions(acttok_fuzz_registry_instance PUBLIC ACTTOK_EXTERN_TEMPLATES)
-target_compile_options(acttok_fuzz_registry_instance PRIVATE ${ACTTOK_FUZZ_FLAGS} -UNDEBUG -g)
-acttok_project_target(acttok_fuzz_registry_instance)
+acttok_registry_instance(acttok_fuzz_registry_instance ${ACTTOK_FUZZ_FLAGS} -UNDEBUG -g)
 
 file(GLOB ACTTOK_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
 set(ACTTOK_FUZZ_TARGETS "")

@@ -14,10 +14,26 @@ namespace acttok {
 template <class... P>
 struct paradigm_list {};
 
-/// Every built-in paradigm, in the comparison tool's order. Adding a paradigm: its policy, its alias and
-/// descriptor (paradigms.hpp), and one entry here; any_tokenizer, the tool, the Python package, the tests that
-/// mean "every paradigm", the fuzz targets and the benchmarks iterate this list.
-using builtin_paradigms = paradigm_list<fast_paradigm, stable_fast_paradigm, token_targeted_paradigm, vq_paradigm, binning_paradigm,
-                                        fourier_flow_paradigm, bspline_paradigm, fast_hf_paradigm>;
+/// Every built-in paradigm, in the comparison tool's order, as an X-macro: `X(descriptor, args...)` for each one
+/// (the descriptors of namespace acttok, unqualified). `builtin_paradigms` below is this list as a type, and the
+/// explicit-instantiation mode (extern_templates.hpp) expands it to declare and instantiate each paradigm. Adding a
+/// paradigm: its policy, its alias and descriptor (paradigms.hpp), and one entry here; any_tokenizer, the tool, the
+/// Python package, the tests that mean "every paradigm", the fuzz targets and the benchmarks iterate this list.
+#define ACTTOK_BUILTIN_PARADIGMS(X, ...)                                                                 \
+  X(fast_paradigm, __VA_ARGS__) X(stable_fast_paradigm, __VA_ARGS__) X(token_targeted_paradigm, __VA_ARGS__) \
+  X(vq_paradigm, __VA_ARGS__) X(binning_paradigm, __VA_ARGS__) X(fourier_flow_paradigm, __VA_ARGS__)         \
+  X(bspline_paradigm, __VA_ARGS__) X(fast_hf_paradigm, __VA_ARGS__)
+
+namespace detail {
+template <class Void, class... P>
+struct list_after_first {
+  using type = paradigm_list<P...>;
+};
+}  // namespace detail
+
+#define ACTTOK_DETAIL_LIST_ITEM(P, ...) , P
+/// Every built-in paradigm (ACTTOK_BUILTIN_PARADIGMS) as a paradigm_list.
+using builtin_paradigms = detail::list_after_first<void ACTTOK_BUILTIN_PARADIGMS(ACTTOK_DETAIL_LIST_ITEM, )>::type;
+#undef ACTTOK_DETAIL_LIST_ITEM
 
 }  // namespace acttok

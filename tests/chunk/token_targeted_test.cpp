@@ -116,7 +116,7 @@ TEST_CASE("each chunk's token count is the closest achievable to the target on s
   for (std::size_t e = 0; e < 8; ++e) {
     const matrix_d ep = tok.normalizer().normalize(data[e]);
     // tokens(h) as the chunker counts them: the count model's code length of the window's rounded DCT
-    detail::token_window_counter counter;
+    detail::token_window_counter<> counter;
     counter.reset(ep, ep.rows() + longest, tok.transform(), tok.quantizer().scale(), model);
     for (const window w : tok.chunker().windows(ep, tok.measure())) {
       std::vector<index> n(static_cast<std::size_t>(longest + 1), 0);
@@ -252,7 +252,7 @@ TEST_CASE("after fit the chunker counts with the codec: each chunk's count is it
   std::size_t checked = 0;
   for (std::size_t e = 0; e < 8; ++e) {
     const matrix_d ep = tok.normalizer().normalize(data[e]);
-    detail::token_window_counter counter;
+    detail::token_window_counter<> counter;
     counter.reset(ep, ep.rows() + tok.chunker().max_length(), tok.transform(), tok.quantizer().scale(), model);
     for (const window w : tok.windows(data[e])) {
       CHECK(tokens_of(tok, data[e], w) == counter.tokens(w.start, w.length));
@@ -280,7 +280,7 @@ TEST_CASE("tiles: an episode cut one chunk after another, each the rule's decisi
     const auto tiles = tok.tiles(data[e]);
     check_consecutive(tiles, ep.rows());
     CHECK(tok.chunker().tiles(ep, tok.measure()) == tiles);
-    detail::token_window_counter counter;
+    detail::token_window_counter<> counter;
     counter.reset(ep, ep.rows() + longest, tok.transform(), tok.quantizer().scale(), model);
     for (const window w : tiles) {
       between += w.start % 3 != 0 ? 1U : 0U;

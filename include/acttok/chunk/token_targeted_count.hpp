@@ -26,7 +26,9 @@ using episode_windows = std::vector<std::vector<window>>;
 /// row, as extract_window pads) → the tokenizer's own dct2 → round(γ·x) (scale_round without an alphabet, the
 /// tokenizer's rounding) → the count model's tokens. A symbol outside the count model's alphabet counts as the
 /// nearest symbol of it: what out_of_range::saturate encodes, and a chunk the error mode refuses anyway.
-/// Buffers are reused across calls (one counter per thread).
+/// Buffers are reused across calls (one counter per thread). (A template only so that a translation unit that does
+/// not count compiles none of it.)
+template <class = void>
 class token_window_counter {
  public:
   /// Prepares the episode padded to `rows` rows (at least its own).
@@ -118,7 +120,7 @@ template <class = void>
   std::vector<std::int64_t> sums(normalized.size()), counts(normalized.size());
   const fixed_chunker calibration(length, 1);
   parallel_for(normalized.size(), threads, [&](std::size_t e) {
-    thread_local token_window_counter counter;
+    thread_local token_window_counter<> counter;
     const auto ws = calibration.windows(normalized[e].rows());
     counter.reset(normalized[e], ws.back().start + length, transform, scale, model);
     for (const window w : ws) sums[e] += counter.tokens(w.start, w.length);
@@ -166,7 +168,9 @@ template <class Tokens>
 /// token_targeted_length start by start over one episode: each start guesses the previous start's crossing h
 /// (neighbouring windows are alike, so usually two or three lengths are encoded per start; the first start guesses
 /// `first_guess`) and encodes each of its lengths at most once. Deterministic: a start's length depends on the
-/// episode and the starts asked before it alone. One per thread: the buffers are reused across episodes.
+/// episode and the starts asked before it alone. One per thread: the buffers are reused across episodes. (A template
+/// for the same reason as token_window_counter.)
+template <class = void>
 class token_length_search {
  public:
   /// Prepares the episode; windows may reach `rows` rows (past its end: copies of the last row).
@@ -190,7 +194,7 @@ class token_length_search {
   }
 
  private:
-  token_window_counter counter_;
+  token_window_counter<> counter_;
   std::vector<index> known_;
   double target_ = 0.0;
   index max_length_ = 1;
@@ -203,7 +207,7 @@ template <class = void>
                                                          const std::vector<index>& starts, double target,
                                                          index max_length, index first_guess, const dct2& transform,
                                                          double scale, const bpe& model) {
-  thread_local token_length_search search;
+  thread_local token_length_search<> search;
   search.reset(episode, starts.back() + max_length, target, max_length, first_guess, transform, scale, model);
   std::vector<window> out;
   out.reserve(starts.size());
@@ -217,7 +221,7 @@ template <class = void>
 [[nodiscard]] std::vector<window> token_targeted_tiles(const Eigen::Ref<const matrix_d>& episode, double target,
                                                        index max_length, index first_guess, const dct2& transform,
                                                        double scale, const bpe& model) {
-  thread_local token_length_search search;
+  thread_local token_length_search<> search;
   const index n = episode.rows();
   search.reset(episode, n - 1 + max_length, target, max_length, first_guess, transform, scale, model);
   std::vector<window> out;

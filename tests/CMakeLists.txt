@@ -8,6 +8,9 @@ find_package(doctest 2.4 REQUIRED)
 # otherwise wait; on two cores the test areas keep both busy, hence one part by default. Further arguments are
 # compile options of the parts.
 set(ACTTOK_REGISTRY_PARTS 1 CACHE STRING "Parts the test programs' registry instantiation is compiled in")
+if(NOT ACTTOK_REGISTRY_PARTS MATCHES "^[1-9][0-9]*$")
+  message(FATAL_ERROR "ACTTOK_REGISTRY_PARTS is '${ACTTOK_REGISTRY_PARTS}', expected a whole number of at least 1")
+endif()
 function(acttok_registry_instance target)
   set(objects "")
   math(EXPR last_part "${ACTTOK_REGISTRY_PARTS} - 1")

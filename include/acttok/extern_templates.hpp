@@ -17,13 +17,13 @@
 /// acttok::detail::entry_of<the paradigm>, not a silent fallback.
 #define ACTTOK_INSTANTIATE_PARADIGMS() ACTTOK_INSTANTIATE_PARADIGMS_PART(0, 1)
 
-#define ACTTOK_INSTANTIATE_PARADIGMS_PART(part, parts)                                                            \
-  static_assert(0 <= (part) && (part) < (parts), "ACTTOK_INSTANTIATE_PARADIGMS_PART(k, n) needs 0 <= k < n");   \
-  template std::vector<acttok::any_tokenizer::paradigm_entry>                                                     \
-  acttok::any_tokenizer::paradigms<acttok::detail::registry_in_part<(part)>>();                                   \
-  ACTTOK_BUILTIN_PARADIGMS(ACTTOK_DETAIL_INSTANTIATE_ENTRY, (part), (parts))                                     \
+#define ACTTOK_INSTANTIATE_PARADIGMS_PART(part, parts)                                                                 \
+  static_assert(0 <= (part) && (part) < (parts), "ACTTOK_INSTANTIATE_PARADIGMS_PART(k, n) needs 0 <= k < n");          \
+  template std::vector<acttok::any_tokenizer::paradigm_entry>                                                          \
+  acttok::any_tokenizer::paradigms<acttok::detail::registry_in_part<(part)>>();                                        \
+  ACTTOK_BUILTIN_PARADIGMS(ACTTOK_DETAIL_INSTANTIATE_ENTRY, (part), (parts))                                           \
   static_assert(true, "ACTTOK_INSTANTIATE_PARADIGMS_PART() takes a semicolon")
 
-#define ACTTOK_DETAIL_INSTANTIATE_ENTRY(P, part, parts)   \
-  template acttok::any_tokenizer::paradigm_entry     \
+#define ACTTOK_DETAIL_INSTANTIATE_ENTRY(P, part, parts)                                                                \
+  template acttok::any_tokenizer::paradigm_entry                                                                       \
   acttok::detail::entry_of<acttok::detail::in_part<acttok::P, part, parts>>();

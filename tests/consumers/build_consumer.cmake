@@ -26,12 +26,12 @@ endforeach()
 if(EXTERN_TEMPLATES)
   find_program(NM nm REQUIRED)
   set(objects ${BINARY}/CMakeFiles/consumer.dir)
+  set(defined_at "[0-9a-f]+ [TW] [^\n]*")  # an nm line of a symbol the object defines
   foreach(object IN ITEMS main.cpp fit_by_name.cpp instantiate.cpp instantiate_part1.cpp)
     execute_process(COMMAND ${NM} -C ${objects}/${object}.o OUTPUT_VARIABLE symbols RESULT_VARIABLE rc)
     if(NOT rc EQUAL 0)
       message(FATAL_ERROR "consumer ${SOURCE}: nm ${object}.o failed (${rc})")
     endif()
-    set(defined_at "[0-9a-f]+ [TW] [^\n]*")
     string(REGEX MATCH "${defined_at}acttok::(policy::)?any_tokenizer(<void>)?::paradigms<acttok::paradigm_list<"
            registry "${symbols}")
     string(REGEX MATCH "${defined_at}acttok::detail::make_entry<" paradigm "${symbols}")

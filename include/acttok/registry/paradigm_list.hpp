@@ -19,9 +19,9 @@ struct paradigm_list {};
 /// explicit-instantiation mode (extern_templates.hpp) expands it to declare and instantiate each paradigm. Adding a
 /// paradigm: its policy, its alias and descriptor (paradigms.hpp), and one entry here; any_tokenizer, the tool, the
 /// Python package, the tests that mean "every paradigm", the fuzz targets and the benchmarks iterate this list.
-#define ACTTOK_BUILTIN_PARADIGMS(X, ...)                                                                 \
-  X(fast_paradigm, __VA_ARGS__) X(stable_fast_paradigm, __VA_ARGS__) X(token_targeted_paradigm, __VA_ARGS__) \
-  X(vq_paradigm, __VA_ARGS__) X(binning_paradigm, __VA_ARGS__) X(fourier_flow_paradigm, __VA_ARGS__)         \
+#define ACTTOK_BUILTIN_PARADIGMS(X, ...)                                                                               \
+  X(fast_paradigm, __VA_ARGS__) X(stable_fast_paradigm, __VA_ARGS__) X(token_targeted_paradigm, __VA_ARGS__)           \
+  X(vq_paradigm, __VA_ARGS__) X(binning_paradigm, __VA_ARGS__) X(fourier_flow_paradigm, __VA_ARGS__)                   \
   X(bspline_paradigm, __VA_ARGS__) X(fast_hf_paradigm, __VA_ARGS__)
 
 namespace detail {

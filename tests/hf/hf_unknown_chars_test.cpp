@@ -35,6 +35,19 @@ TEST_CASE("hf_bpe: unknown characters are dropped by default and refused by name
                        doctest::Contains("character U+4E2D (symbol 19913) at index 1 has byte 0xE4"), invalid_input);
 }
 
+TEST_CASE("hf_bpe: an unknown character after a multi-byte one in the same piece is named by its own index") {
+  // 'é' (U+00E9, bytes C3 A9: byte-level chars 'Ã' U+00C3 and '©' U+00A9) is known, 'x' is not; "éx" is one piece.
+  hf_bpe_flags flags;
+  flags.unknown_chars = hf_unknown_chars::error;
+  const hf_bpe loud(-100, {{"a", 0}, {"\xC3\x83", 1}, {"\xC2\xA9", 2}}, {}, flags);
+  const std::vector<symbol> symbols{0xE9 - 100, 'x' - 100};
+  CHECK_THROWS_WITH_AS((void)loud.encode(symbols),
+                       doctest::Contains("character U+0078 (symbol 20) at index 1 has byte 0x78"), invalid_input);
+  flags.unknown_chars = hf_unknown_chars::skip;
+  const hf_bpe quiet(-100, {{"a", 0}, {"\xC3\x83", 1}, {"\xC2\xA9", 2}}, {}, flags);
+  CHECK(quiet.encode(symbols) == std::vector<token_id>{1, 2});
+}
+
 TEST_CASE("hf_bpe: the unknown_chars option is saved only when it is not the default, and read back") {
   const auto loud = codec(hf_unknown_chars::error);
   const auto j = loud.to_json();

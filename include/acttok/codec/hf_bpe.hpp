@@ -178,10 +178,10 @@ class hf_bpe {
   [[nodiscard]] std::vector<token_id> encode(std::span<const symbol> symbols) const {
     std::vector<token_id> out;
     out.reserve(symbols.size());
-    thread_local std::vector<char32_t> text;  // per-thread scratch, reused across chunks
-    text.clear();
-    to_code_points(symbols, text, "hf_bpe::encode", std::nullopt);
-    encode_code_points(text, out, "hf_bpe::encode");
+    encode_scratch& scratch = this_thread_scratch();
+    scratch.text.clear();
+    to_code_points(symbols, scratch.text, "hf_bpe::encode", std::nullopt);
+    encode_code_points(scratch.text, out, "hf_bpe::encode", scratch);
     return out;
   }
 
@@ -193,7 +193,7 @@ class hf_bpe {
         detail::raise<invalid_input>("hf_bpe::encode_text: code point ", std::uint32_t(text[i]), " at index ", i,
                                      " is not a Unicode scalar value");
     std::vector<token_id> out;
-    encode_code_points(text, out, "hf_bpe::encode_text");
+    encode_code_points(text, out, "hf_bpe::encode_text", this_thread_scratch());
     return out;
   }
 
@@ -389,66 +389,85 @@ class hf_bpe {
     }
   }
 
-  void encode_code_points(std::span<const char32_t> text, std::vector<token_id>& out, std::string_view where) const {
-    // per-thread scratch reused across pieces and chunks, and the thread's piece cache for this codec state (the
-    // engine's BPE caches words too)
-    thread_local std::array<std::uint8_t, 4 * hf::piece_cache<V>::max_piece_bytes> key;
+  // Per-thread scratch of encode, reused across pieces and chunks and taken once per chunk: in a shared library
+  // every access to a thread_local is a call.
+  struct encode_scratch {
+    std::vector<char32_t> text;
+    std::vector<std::uint8_t> bytes;  // a piece's UTF-8
+    std::vector<token_id> base;
+    std::string piece_string;
+  };
+  [[nodiscard]] static encode_scratch& this_thread_scratch() {
+    thread_local encode_scratch scratch;
+    return scratch;
+  }
+
+  void encode_code_points(std::span<const char32_t> text, std::vector<token_id>& out, std::string_view where,
+                          encode_scratch& scratch) const {
+    // the thread's piece cache for this codec state (the engine's BPE caches words too)
     hf::piece_cache<V>& cache = hf::piece_cache<V>::for_owner(cache_owner_);
     hf::split_gpt2(text, [&](std::size_t first, std::size_t last) {
-      // a piece of one byte is its own token already; one too long for the cache is not keyed
-      std::size_t bytes = 0;
-      const bool cacheable = last - first <= hf::piece_cache<V>::max_piece_bytes &&
-                             (last - first > 1 || text[first] >= 0x80);
+      scratch.bytes.resize(4 * (last - first));
+      std::size_t size = 0;
+      for (std::size_t k = first; k < last; ++k) size += std::size_t(hf::utf8_bytes(text[k], scratch.bytes.data() + size));
+      const std::span<const std::uint8_t> bytes(scratch.bytes.data(), size);
+      // Pieces of two or three bytes merge in a few lookups, cheaper than a cache probe; with ignore_merges the
+      // vocab lookup of the piece's string is worth caching too.
+      const bool cacheable =
+          size <= hf::piece_cache<V>::max_piece_bytes && size > 1;
+      const std::string_view key(reinterpret_cast<const char*>(bytes.data()), size);
       if (cacheable) {
-        for (std::size_t k = first; k < last; ++k) bytes += std::size_t(hf::utf8_bytes(text[k], key.data() + bytes));
-        if (const auto hit = cache.find({reinterpret_cast<const char*>(key.data()), bytes})) {
+        if (const auto hit = cache.find(key)) {
           out.insert(out.end(), hit->begin(), hit->end());
           return;
         }
       }
       const std::size_t at = out.size();
-      encode_piece(text, first, last, out, where);
-      if (cacheable)
-        cache.insert({reinterpret_cast<const char*>(key.data()), bytes}, std::span<const token_id>(out).subspan(at));
+      encode_piece(text, first, bytes, out, where, scratch);
+      if (cacheable) cache.insert(key, std::span<const token_id>(out).subspan(at));
     });
   }
 
-  // One pre-tokenized piece, text[first, last): its bytes' byte-level ids merged by the engine (or, with
-  // ignore_merges, the piece's own vocab entry).
-  void encode_piece(std::span<const char32_t> text, std::size_t first, std::size_t last, std::vector<token_id>& out,
-                    std::string_view where) const {
-    thread_local std::vector<token_id> base, merged;
-    thread_local std::string piece_string;
+  // One pre-tokenized piece starting at text[first], its UTF-8 `bytes`: their byte-level ids merged by the engine
+  // (or, with ignore_merges, the piece's own vocab entry).
+  void encode_piece(std::span<const char32_t> text, std::size_t first, std::span<const std::uint8_t> bytes,
+                    std::vector<token_id>& out, std::string_view where, encode_scratch& scratch) const {
+    std::vector<token_id>& base = scratch.base;
     base.clear();
-    for (std::size_t k = first; k < last; ++k) {
-      std::uint8_t bytes[4];
-      const int n = hf::utf8_bytes(text[k], bytes);
-      for (int b = 0; b < n; ++b) {
-        const token_id id = byte_base_[bytes[b]];
-        if (id >= 0) {
-          base.push_back(id);
-        } else if (flags_.unknown_chars == hf_unknown_chars::error) [[unlikely]] {
-          unknown_char(where, text[k], k, bytes[b]);
-        }  // else not in the vocab: skipped, as the engine does without unk
-      }
+    for (std::size_t b = 0; b < bytes.size(); ++b) {
+      const token_id id = byte_base_[bytes[b]];
+      if (id >= 0) {
+        base.push_back(id);
+      } else if (flags_.unknown_chars == hf_unknown_chars::error) [[unlikely]] {
+        unknown_byte(where, text, first, b, bytes[b]);
+      }  // else not in the vocab: skipped, as the engine does without unk
     }
     if (flags_.ignore_merges) {
       // BPE::tokenize_with_cache: a piece that is itself a vocab entry is emitted whole.
+      std::string& piece_string = scratch.piece_string;
       piece_string.clear();
-      for (std::size_t k = first; k < last; ++k) {
-        std::uint8_t bytes[4];
-        const int n = hf::utf8_bytes(text[k], bytes);
-        for (int b = 0; b < n; ++b) hf::append_utf8(hf::byte_to_char(bytes[b]), piece_string);
-      }
+      for (const std::uint8_t b : bytes) hf::append_utf8(hf::byte_to_char(b), piece_string);
       if (const auto it = ids_.find(piece_string); it != ids_.end()) {
         out.push_back(it->second);
         return;
       }
     }
     if (base.empty()) return;
-    merged.clear();
-    model_.encode(base, merged);
-    for (const token_id e : merged) out.push_back(hf_of_engine_[std::size_t(e)]);
+    const std::size_t at = out.size();
+    model_.encode(base, out);
+    for (std::size_t k = at; k < out.size(); ++k) out[k] = hf_of_engine_[std::size_t(out[k])];
+  }
+
+  // The character of a piece (starting at text[first]) whose byte at offset `at` of its UTF-8 is not in the vocab.
+  [[noreturn]] void unknown_byte(std::string_view where, std::span<const char32_t> text, std::size_t first,
+                                 std::size_t at, std::uint8_t byte) const {
+    std::uint8_t scratch[4];
+    std::size_t k = first;
+    for (std::size_t offset = 0;; ++k) {
+      offset += std::size_t(hf::utf8_bytes(text[k], scratch));
+      if (offset > at) break;
+    }
+    unknown_char(where, text[k], k, byte);
   }
 
   [[nodiscard]] result<std::vector<symbol>> to_symbols(std::vector<char32_t>& text, std::string_view where) const {

@@ -21,6 +21,7 @@
 #include "acttok/codec/hf/clean_up.hpp"
 #include "acttok/codec/hf/files.hpp"
 #include "acttok/codec/hf/piece_cache.hpp"
+#include "acttok/codec/hf/piece_hash.hpp"
 #include "acttok/codec/hf/pretokenizer.hpp"
 #include "acttok/codec/hf/training_words.hpp"
 #include "acttok/codec/hf/unicode.hpp"

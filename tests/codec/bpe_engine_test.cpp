@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <map>
 #include <random>
+#include <span>
 #include <set>
 #include <utility>
 #include <vector>
@@ -191,6 +192,17 @@ std::vector<bpe_word> walk_words(std::mt19937& rng, std::size_t n, int length, t
   return words;
 }
 
+// Every way encode can take (a forced path falls back to the heap where it does not apply).
+constexpr bpe_model::encode_path every_path[] = {bpe_model::encode_path::automatic, bpe_model::encode_path::by_heap,
+                                                 bpe_model::encode_path::by_level, bpe_model::encode_path::by_scan};
+
+std::vector<token_id> encoded(const bpe_model& model, std::span<const token_id> symbols, bpe_model::encode_path path) {
+  std::vector<token_id> out{-7};  // encode appends: what is there stays
+  model.encode(symbols, out, path);
+  REQUIRE(out.front() == -7);
+  return {out.begin() + 1, out.end()};
+}
+
 }  // namespace
 
 TEST_CASE("bpe engine: training matches the literal HF reference on random word sets") {
@@ -337,7 +349,7 @@ TEST_CASE("bpe engine: encode of long sequences matches the slow reference") {
   }
 }
 
-TEST_CASE("bpe engine: encode equals the heap path with and without the dense table of base pairs") {
+TEST_CASE("bpe engine: every encode path equals the slow reference with and without the dense table of base pairs") {
   // Alphabet 300 keeps the dense base-pair table (300² entries); 400 is past its limit, so the first ranks are
   // hashed. Walks over the upper ids, so the large alphabet's pairs really occur; lengths 2 and 3 take encode_short.
   std::mt19937 rng(97531);
@@ -345,21 +357,21 @@ TEST_CASE("bpe engine: encode equals the heap path with and without the dense ta
     const auto train = walk_words(rng, 100, 400, alphabet - 20, alphabet - 1);
     const auto model = acttok::detail::train_bpe(train, alphabet, bpe_train_options{alphabet + 300});
     REQUIRE(model.rank_monotone());
-    for (int length : {2, 3, 4, 50, 400}) {
+    for (int length : {2, 3, 4, 50, 64, 65, 400}) {
       for (const auto& w : walk_words(rng, 20, length, alphabet - 10, alphabet - 1)) {
-        std::vector<token_id> automatic, heap;
-        model.encode(w.symbols, automatic);
-        model.encode(w.symbols, heap, bpe_model::encode_path::by_heap);
         CAPTURE(alphabet);
         CAPTURE(length);
-        REQUIRE(automatic == heap);
-        REQUIRE(automatic == slow_encode(model.merges(), w.symbols));
+        const auto expected = slow_encode(model.merges(), w.symbols);
+        for (const auto path : every_path) {
+          CAPTURE(static_cast<int>(path));
+          REQUIRE(encoded(model, w.symbols, path) == expected);
+        }
       }
     }
   }
 }
 
-TEST_CASE("bpe engine: the rank-level path equals the heap path and the slow reference") {
+TEST_CASE("bpe engine: the scan, rank-level and heap paths equal the slow reference") {
   // Random merge lists re-create tokens (merge results that already exist), which can make a model non-monotone;
   // trained models on runs exercise left == right levels (a a a ...). Both paths must agree with the reference.
   std::mt19937 rng(2468);
@@ -370,12 +382,12 @@ TEST_CASE("bpe engine: the rank-level path equals the heap path and the slow ref
     const bpe_model model(alphabet, merges);
     (model.rank_monotone() ? monotone : not_monotone) += 1;
     for (const auto& w : random_words(rng, alphabet)) {
-      std::vector<token_id> automatic, heap;
-      model.encode(w.symbols, automatic);
-      model.encode(w.symbols, heap, bpe_model::encode_path::by_heap);
       CAPTURE(trial);
-      REQUIRE(automatic == heap);
-      REQUIRE(automatic == slow_encode(merges, w.symbols));
+      const auto expected = slow_encode(merges, w.symbols);
+      for (const auto path : every_path) {
+        CAPTURE(static_cast<int>(path));
+        REQUIRE(encoded(model, w.symbols, path) == expected);
+      }
     }
   }
   CHECK(monotone > 100);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "acttok/codec/detail/bpe_pair_table.hpp"
+#include "acttok/codec/detail/bpe_scan.hpp"
 #include "acttok/codec/detail/bpe_vocab.hpp"
 #include "acttok/core/detail/compiler.hpp"
 #include "acttok/core/error.hpp"
@@ -77,7 +78,8 @@ class bpe_model {
     return ranks_.find(bpe_pair_key(left, right));
   }
 
-  enum class encode_path { automatic, by_heap };
+  /// automatic: the fastest exact path; the others force one (tests compare them)
+  enum class encode_path { automatic, by_heap, by_level, by_scan };
 
   /// Encodes base ids by applying merges in rank order, exactly as HF tokenizers `Word::merge_all`
   /// (models/bpe/word.rs): HF pops (rank, position) from a min-heap, lowest rank first, leftmost position on ties,
@@ -88,8 +90,11 @@ class bpe_model {
   /// each change lengthens the pair's span and a result id has a single expansion (so a single span length).
   /// Without stale entries a pop is a merge. Linked arrays, O(n log n) for n base ids. When the model is
   /// rank_monotone() (every trained model whose merge results are new tokens), the same pops are made level by
-  /// level without a heap (encode_by_level), O(n) plus a bitmap scan. Appends the tokens to `out`.
-  /// @param path  automatic: by level when rank_monotone(), else by heap; tests force by_heap to compare the two
+  /// level without a heap (encode_by_level), O(n) plus a bitmap scan. Sequences of at most bpe_scan_max_length ids
+  /// (with fewer than 65,535 merges, on x86-64) take a vector scan for the lowest rank instead (bpe_scan_merge): the
+  /// same pops, O(n^2 / 8) but without dependent loads. Appends the tokens to `out`.
+  /// @param path  automatic: two or three ids directly, else by scan, by level or by heap, the first that applies;
+  ///              tests force one (by_level and by_scan fall back to by_heap where they do not apply)
   /// @throws invalid_input  if an id is outside [0, alphabet_size) (callers check first; this stays on anyway)
   void encode(std::span<const token_id> base, std::vector<token_id>& out,
               encode_path path = encode_path::automatic) const {
@@ -102,11 +107,36 @@ class bpe_model {
       out.insert(out.end(), base.begin(), base.end());
       return;
     }
-    if (n <= 3 && path == encode_path::automatic) {
+    const bool automatic = path == encode_path::automatic;
+    if (n <= 3 && automatic) {
       encode_short(base, out);  // most Hugging Face pieces
       return;
     }
-    if (monotone_ && path == encode_path::automatic)
+#if ACTTOK_SSE2
+    if (n <= bpe_scan_max_length && merges_.size() < bpe_scan_none && (automatic || path == encode_path::by_scan)) {
+      with_rank_of([&](auto rank_of) {
+        const auto rank16 = [rank_of](token_id l, token_id r) ACTTOK_INLINE_LAMBDA {
+          const std::uint32_t k = rank_of(l, r);
+          return k < bpe_scan_none ? static_cast<std::uint16_t>(k) : bpe_scan_none;
+        };
+        const bpe_merge* const merges = merges_.data();
+        const auto result = [merges](std::uint32_t k) { return merges[k].result; };
+        if (base_ranks_.empty()) {
+          bpe_scan_merge(base, out, rank16, rank16, result);
+        } else {
+          // the dense table's none is bpe_scan_none already
+          const std::uint16_t* const dense = base_ranks_.data();
+          const auto row = static_cast<std::size_t>(alphabet_size_);
+          const auto dense16 = [dense, row](token_id l, token_id r) {
+            return dense[static_cast<std::size_t>(l) * row + static_cast<std::size_t>(r)];
+          };
+          bpe_scan_merge(base, out, dense16, rank16, result);
+        }
+      });
+      return;
+    }
+#endif
+    if (monotone_ && (automatic || path == encode_path::by_level))
       encode_by_level(base, out);
     else
       encode_by_heap(base, out);
@@ -139,16 +169,20 @@ class bpe_model {
   /// over ranks; each level lists its candidate positions (stale ones, whose pair has changed since, are skipped:
   /// a position's pair only grows, so it never becomes the same pair again). O(n) merges plus the bitmap scan.
   void encode_by_level(std::span<const token_id> base, std::vector<token_id>& out) const {
+    with_rank_of([&](auto rank_of) { encode_by_level(base, out, rank_of); });
+  }
+
+  // Calls f(rank_of) with the model's fastest pair -> rank lookup.
+  template <class F>
+  void with_rank_of(F&& f) const {
     if (!packed_ranks_.empty()) {
-      // the table's fields as locals: the list stores (uint32) could alias the members and force reloads
+      // the table's fields as locals: the callers' stores (uint32) could alias the members and force reloads
       const std::uint64_t* const table = packed_ranks_.data();
       const int shift = packed_shift_;
       const std::uint32_t seed = packed_seed_;
-      encode_by_level(base, out, [table, shift, seed](token_id l, token_id r) noexcept {
-        return packed_rank(table, shift, seed, l, r);
-      });
+      f([table, shift, seed](token_id l, token_id r) noexcept { return packed_rank(table, shift, seed, l, r); });
     } else {
-      encode_by_level(base, out, [this](token_id l, token_id r) noexcept { return rank(l, r); });
+      f([this](token_id l, token_id r) noexcept { return rank(l, r); });
     }
   }
 

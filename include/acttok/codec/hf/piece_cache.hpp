@@ -2,6 +2,7 @@
 // acttok: the Hugging Face compatible encoder's per-thread cache of pre-tokenized pieces and their token ids.
 #pragma once
 
+#include "acttok/codec/hf/piece_hash.hpp"
 #include "acttok/core/types.hpp"
 
 #include <algorithm>
@@ -74,7 +75,7 @@ class piece_cache {
   /// The ids of `piece`, valid until the next insert; nullopt when it is not cached.
   [[nodiscard]] std::optional<std::span<const token_id>> find(std::string_view piece) const {
     if (table_.empty()) return std::nullopt;
-    const std::uint64_t h = hash(piece);
+    const std::uint64_t h = piece_hash(piece);
     for (std::size_t i = h & mask; table_[i].hash != 0; i = (i + 1) & mask) {
       const entry& e = table_[i];
       if (e.hash == h && e.key_length == piece.size() &&
@@ -88,7 +89,7 @@ class piece_cache {
   void insert(std::string_view piece, std::span<const token_id> ids) {
     if (size_ >= capacity || piece.size() > max_piece_bytes || ids.size() > max_piece_bytes) return;
     if (table_.empty()) table_.resize(mask + 1);
-    const std::uint64_t h = hash(piece);
+    const std::uint64_t h = piece_hash(piece);
     std::size_t i = h & mask;
     while (table_[i].hash != 0) i = (i + 1) & mask;
     table_[i] = {h, static_cast<std::uint32_t>(keys_.size()), static_cast<std::uint32_t>(ids_.size()),
@@ -100,32 +101,11 @@ class piece_cache {
 
  private:
   struct entry {
-    std::uint64_t hash = 0;  // 0: empty (every hash has its top bit set)
+    std::uint64_t hash = 0;  // 0: empty (piece_hash is never 0)
     std::uint32_t key_at = 0, ids_at = 0;
     std::uint16_t key_length = 0, ids_length = 0;
   };
   static constexpr std::size_t mask = (std::size_t{1} << 15) - 1;  // 32,768 entries: at most a third full
-
-  // Eight bytes at a time, multiply and fold (the pieces are short; any fixed mix of all bytes works).
-  [[nodiscard]] static std::uint64_t hash(std::string_view s) noexcept {
-    constexpr std::uint64_t k = 0x9E3779B97F4A7C15ULL;
-    std::uint64_t h = s.size() * k;
-    std::size_t i = 0;
-    for (; i + 8 <= s.size(); i += 8) {
-      std::uint64_t w;
-      std::memcpy(&w, s.data() + i, 8);
-      h = (h ^ w) * k;
-      h ^= h >> 32;
-    }
-    if (i < s.size()) {
-      std::uint64_t w = 0;
-      std::memcpy(&w, s.data() + i, s.size() - i);
-      h = (h ^ w) * k;
-      h ^= h >> 32;
-    }
-    h *= k;
-    return (h ^ (h >> 29)) | (std::uint64_t{1} << 63);  // the probe index takes the low bits
-  }
 
   void clear(std::uint64_t owner) {
     owner_ = owner;

@@ -40,6 +40,14 @@
 #define ACTTOK_SIMD_DISPATCH 0
 #endif
 
+// SSE2 intrinsics (<emmintrin.h>) are available: every x86-64 target has them. Kernels written with them (the BPE
+// scan) have a plain fallback elsewhere.
+#if defined(__SSE2__) || defined(_M_X64)
+#define ACTTOK_SSE2 1
+#else
+#define ACTTOK_SSE2 0
+#endif
+
 // Around code that must round every product before it is added, like SciPy's wheels (built without FMA
 // contraction): GCC and Clang would otherwise contract a*b+c into one fused multiply-add where the target has FMA.
 #if defined(__clang__)

@@ -2,6 +2,7 @@
 // acttok: the BPE encoder: a trained or loaded merge list applied to base-id sequences in rank order.
 #pragma once
 
+#include "acttok/codec/detail/bpe_heap.hpp"
 #include "acttok/codec/detail/bpe_pair_table.hpp"
 #include "acttok/codec/detail/bpe_scan.hpp"
 #include "acttok/codec/detail/bpe_vocab.hpp"
@@ -114,25 +115,7 @@ class bpe_model {
     }
 #if ACTTOK_SSE2
     if (n <= bpe_scan_max_length && merges_.size() < bpe_scan_none && (automatic || path == encode_path::by_scan)) {
-      with_rank_of([&](auto rank_of) {
-        const auto rank16 = [rank_of](token_id l, token_id r) ACTTOK_INLINE_LAMBDA {
-          const std::uint32_t k = rank_of(l, r);
-          return k < bpe_scan_none ? static_cast<std::uint16_t>(k) : bpe_scan_none;
-        };
-        const bpe_merge* const merges = merges_.data();
-        const auto result = [merges](std::uint32_t k) { return merges[k].result; };
-        if (base_ranks_.empty()) {
-          bpe_scan_merge(base, out, rank16, rank16, result);
-        } else {
-          // the dense table's none is bpe_scan_none already
-          const std::uint16_t* const dense = base_ranks_.data();
-          const auto row = static_cast<std::size_t>(alphabet_size_);
-          const auto dense16 = [dense, row](token_id l, token_id r) {
-            return dense[static_cast<std::size_t>(l) * row + static_cast<std::size_t>(r)];
-          };
-          bpe_scan_merge(base, out, dense16, rank16, result);
-        }
-      });
+      encode_by_scan(base, out);
       return;
     }
 #endif
@@ -171,6 +154,31 @@ class bpe_model {
   void encode_by_level(std::span<const token_id> base, std::vector<token_id>& out) const {
     with_rank_of([&](auto rank_of) { encode_by_level(base, out, rank_of); });
   }
+
+#if ACTTOK_SSE2
+  // bpe_scan_merge with the model's lookups (requires n <= bpe_scan_max_length and fewer than 65,535 merges).
+  void encode_by_scan(std::span<const token_id> base, std::vector<token_id>& out) const {
+    with_rank_of([&](auto rank_of) {
+      const auto rank16 = [rank_of](token_id l, token_id r) ACTTOK_INLINE_LAMBDA {
+        const std::uint32_t k = rank_of(l, r);
+        return k < bpe_scan_none ? static_cast<std::uint16_t>(k) : bpe_scan_none;
+      };
+      const bpe_merge* const merges = merges_.data();
+      const auto result = [merges](std::uint32_t k) { return merges[k].result; };
+      if (base_ranks_.empty()) {
+        bpe_scan_merge(base, out, rank16, rank16, result);
+        return;
+      }
+      // the dense table's none (base_none) is bpe_scan_none already
+      const std::uint16_t* const dense = base_ranks_.data();
+      const auto row = static_cast<std::size_t>(alphabet_size_);
+      const auto dense16 = [dense, row](token_id l, token_id r) {
+        return dense[static_cast<std::size_t>(l) * row + static_cast<std::size_t>(r)];
+      };
+      bpe_scan_merge(base, out, dense16, rank16, result);
+    });
+  }
+#endif
 
   // Calls f(rank_of) with the model's fastest pair -> rank lookup.
   template <class F>
@@ -371,106 +379,10 @@ class bpe_model {
 
   /// The position-indexed heap (any merge list; validated ids, n >= 2).
   void encode_by_heap(std::span<const token_id> base, std::vector<token_id>& out) const {
-    const std::size_t n = base.size();
-    constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
-    // Per-thread scratch: encode runs once per chunk, and allocating the arrays each time costs more than the
-    // merging itself on chunks of a few dozen symbols.
-    thread_local encode_scratch scratch;
-    std::vector<token_id>& sym = scratch.sym;
-    std::vector<std::uint32_t>& next = scratch.next;
-    std::vector<std::uint32_t>& prev = scratch.prev;
-    std::vector<std::uint64_t>& heap = scratch.heap;  // keys rank << 32 | position: lowest rank, then leftmost
-    std::vector<std::uint32_t>& slot = scratch.slot;  // position -> its index in heap, or none
-    sym.assign(base.begin(), base.end());
-    next.resize(n);
-    prev.resize(n);
-    slot.assign(n, none);
-    heap.clear();
-    for (std::size_t i = 0; i < n; ++i) {
-      next[i] = i + 1 < n ? static_cast<std::uint32_t>(i + 1) : none;
-      prev[i] = i > 0 ? static_cast<std::uint32_t>(i - 1) : none;
-    }
-    const auto place = [&](std::size_t i, std::uint64_t key) {
-      heap[i] = key;
-      slot[static_cast<std::size_t>(key & 0xFFFFFFFFU)] = static_cast<std::uint32_t>(i);
-    };
-    const auto sift_up = [&](std::size_t i) {
-      const std::uint64_t key = heap[i];
-      while (i > 0 && key < heap[(i - 1) / 2]) {
-        place(i, heap[(i - 1) / 2]);
-        i = (i - 1) / 2;
-      }
-      place(i, key);
-    };
-    const auto sift_down = [&](std::size_t i) {
-      const std::uint64_t key = heap[i];
-      const std::size_t size = heap.size();
-      while (true) {
-        std::size_t c = 2 * i + 1;
-        if (c >= size) break;
-        if (c + 1 < size && heap[c + 1] < heap[c]) ++c;
-        if (heap[c] >= key) break;
-        place(i, heap[c]);
-        i = c;
-      }
-      place(i, key);
-    };
-    const auto erase = [&](std::uint32_t pos) {
-      const std::uint32_t i = slot[pos];
-      if (i == none) return;
-      slot[pos] = none;
-      const std::uint64_t last = heap.back();
-      heap.pop_back();
-      if (i == heap.size()) return;
-      heap[i] = last;
-      sift_up(i);
-      sift_down(slot[static_cast<std::size_t>(last & 0xFFFFFFFFU)]);
-    };
-    // The pair starting at pos changed: give pos its new key, or drop it when no merge applies.
-    const auto update = [&](std::uint32_t pos) {
-      const std::uint32_t r = next[pos] == none ? bpe_pair_table::npos : rank(sym[pos], sym[next[pos]]);
-      if (r == bpe_pair_table::npos) {
-        erase(pos);
-        return;
-      }
-      const std::uint64_t key = (std::uint64_t{r} << 32) | pos;
-      std::uint32_t i = slot[pos];
-      if (i == none) {
-        i = static_cast<std::uint32_t>(heap.size());
-        heap.push_back(key);
-      }
-      heap[i] = key;
-      sift_up(i);
-      sift_down(slot[pos]);
-    };
-    for (std::size_t i = 0; i + 1 < n; ++i) {
-      const std::uint32_t r = rank(sym[i], sym[i + 1]);
-      if (r != bpe_pair_table::npos) heap.push_back((std::uint64_t{r} << 32) | i);
-    }
-    // bottom-up heap construction, O(n)
-    for (std::size_t i = 0; i < heap.size(); ++i)
-      slot[static_cast<std::size_t>(heap[i] & 0xFFFFFFFFU)] = static_cast<std::uint32_t>(i);
-    for (std::size_t i = heap.size() / 2; i-- > 0;) sift_down(i);
-    while (!heap.empty()) {
-      const std::uint64_t top = heap[0];
-      const auto pos = static_cast<std::uint32_t>(top & 0xFFFFFFFFU);
-      const std::uint32_t right = next[pos];
-      sym[pos] = merges_[static_cast<std::size_t>(top >> 32)].result;
-      sym[right] = -1;
-      erase(right);
-      next[pos] = next[right];
-      if (next[pos] != none) prev[next[pos]] = pos;
-      update(pos);
-      if (prev[pos] != none) update(prev[pos]);
-    }
-    for (std::uint32_t i = 0; i != none; i = next[i]) out.push_back(sym[i]);
+    const bpe_merge* const merges = merges_.data();
+    bpe_heap_merge(base, out, [this](token_id l, token_id r) { return rank(l, r); },
+                   [merges](std::uint32_t k) { return merges[k].result; });
   }
-
-  struct encode_scratch {
-    std::vector<token_id> sym;
-    std::vector<std::uint32_t> next, prev, slot;
-    std::vector<std::uint64_t> heap;
-  };
 
   struct level_link {
     std::uint32_t next, prev;
@@ -562,6 +474,7 @@ class bpe_model {
   // one, and a single load of a small table beats hashing. Only for small alphabets and merge lists (the table
   // stays within 256 KiB at 16 bits a rank; base_none is npos).
   static constexpr std::uint16_t base_none = std::numeric_limits<std::uint16_t>::max();
+  static_assert(base_none == bpe_scan_none, "encode_by_scan reads the dense table as its base ranks");
   static constexpr std::size_t max_base_ranks = std::size_t{1} << 17;
   [[nodiscard]] static std::uint32_t widen_base_rank(std::uint16_t r) noexcept {
     return r == base_none ? bpe_pair_table::npos : std::uint32_t{r};

@@ -409,12 +409,11 @@ class hf_bpe {
     hf::split_gpt2(text, [&](std::size_t first, std::size_t last) {
       scratch.bytes.resize(4 * (last - first));
       std::size_t size = 0;
-      for (std::size_t k = first; k < last; ++k) size += std::size_t(hf::utf8_bytes(text[k], scratch.bytes.data() + size));
+      for (std::size_t k = first; k < last; ++k)
+        size += std::size_t(hf::utf8_bytes(text[k], scratch.bytes.data() + size));
       const std::span<const std::uint8_t> bytes(scratch.bytes.data(), size);
-      // Pieces of two or three bytes merge in a few lookups, cheaper than a cache probe; with ignore_merges the
-      // vocab lookup of the piece's string is worth caching too.
-      const bool cacheable =
-          size <= hf::piece_cache<V>::max_piece_bytes && size > 1;
+      // a piece of one byte is its own token already; one too long for the cache is not keyed
+      const bool cacheable = size > 1 && size <= hf::piece_cache<V>::max_piece_bytes;
       const std::string_view key(reinterpret_cast<const char*>(bytes.data()), size);
       if (cacheable) {
         if (const auto hit = cache.find(key)) {

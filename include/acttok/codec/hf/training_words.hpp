@@ -13,8 +13,8 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <optional>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -33,7 +33,8 @@ class piece_counter {
     std::size_t i = h & (table_.size() - 1);
     for (; table_[i].hash != 0; i = (i + 1) & (table_.size() - 1)) {
       entry& e = table_[i];
-      if (e.hash == h && e.length == piece.size() && std::memcmp(bytes_.data() + e.at, piece.data(), piece.size()) == 0) {
+      if (e.hash == h && e.length == piece.size() &&
+          std::memcmp(bytes_.data() + e.at, piece.data(), piece.size()) == 0) {
         ++e.count;
         return;
       }

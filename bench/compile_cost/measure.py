@@ -6,7 +6,10 @@ order (so a change in the machine's load hits every file alike), and prints the 
 the compiler is single-threaded, so on a loaded machine this moves less than the wall time) and peak memory of each,
 and their ratios to baseline.cpp (Eigen/Dense + nlohmann/json, included and unused):
 
-  bench/compile_cost/measure.py [--rounds 5] [--cxx g++] [--flags "-O2"] [--json out.json]
+  bench/compile_cost/measure.py [--rounds 5] [--cxx g++] [--flags "-O2"] [--units umbrella,...] [--json out.json]
+
+std_headers is generated: the baseline plus every standard header acttok's headers include, the part of the
+umbrella's cost that is the standard library's.
 
 The targets the project holds itself to: umbrella.cpp <= 2x the baseline, fast_round_trip.cpp <= 5x (judged on
 the wall time).
@@ -25,7 +28,7 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
-UNITS = ["baseline", "umbrella", "fast_round_trip", "fast_own_headers", "any_tokenizer_by_name"]
+UNITS = ["baseline", "std_headers", "umbrella", "fast_round_trip", "fast_own_headers", "any_tokenizer_by_name"]
 TARGETS = {"umbrella": 2.0, "fast_round_trip": 5.0}
 
 
@@ -36,8 +39,30 @@ def eigen_include():
     sys.exit("measure.py: Eigen 3 headers not found (apt-get install libeigen3-dev)")
 
 
+def standard_headers():
+    """The standard headers (#include <name>, no extension) that acttok's headers include."""
+    found = set()
+    for folder, _, files in os.walk(os.path.join(ROOT, "include")):
+        for name in files:
+            with open(os.path.join(folder, name), encoding="utf-8") as f:
+                found.update(re.findall(r"^#include <([a-z_]+)>", f.read(), re.M))
+    return sorted(found)
+
+
+def source_of(unit, out_dir):
+    if unit != "std_headers":
+        return os.path.join(HERE, unit + ".cpp")
+    path = os.path.join(out_dir, "std_headers.cpp")
+    if not os.path.exists(path):
+        with open(path, "w") as f:
+            f.write("#include <Eigen/Dense>\n#include <nlohmann/json.hpp>\n")
+            f.writelines(f"#include <{h}>\n" for h in standard_headers())
+            f.write("int main() { return 0; }\n")
+    return path
+
+
 def compile_once(cxx, flags, unit, out_dir):
-    source = os.path.join(HERE, unit + ".cpp")
+    source = source_of(unit, out_dir)
     cmd = [cxx, "-std=c++20", *flags, "-I", os.path.join(ROOT, "include"), "-I", eigen_include(), "-c", source,
            "-o", os.path.join(out_dir, unit + ".o")]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -52,7 +77,7 @@ def compile_once(cxx, flags, unit, out_dir):
 
 
 def peak_memory_kb(cxx, flags, unit, out_dir):
-    source = os.path.join(HERE, unit + ".cpp")
+    source = source_of(unit, out_dir)
     cmd = ["/usr/bin/time", "-f", "%M", cxx, "-std=c++20", *flags, "-I", os.path.join(ROOT, "include"), "-I",
            eigen_include(), "-c", source, "-o", os.path.join(out_dir, unit + ".o")]
     proc = subprocess.run(cmd, capture_output=True, text=True)
@@ -65,20 +90,29 @@ def main():
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--cxx", default=os.environ.get("CXX", "g++"))
     ap.add_argument("--flags", default="-O2")
+    ap.add_argument("--units", help="comma-separated units to measure besides the baseline (default: all)")
     ap.add_argument("--json", help="also write the figures to this file")
     args = ap.parse_args()
     flags = args.flags.split()
+    units = UNITS
+    if args.units:
+        units = ["baseline"] + [u for u in args.units.split(",") if u != "baseline"]
+        unknown = [u for u in units if u not in UNITS]
+        if unknown:
+            ap.error(f"unknown unit {unknown[0]}, expected one of {', '.join(UNITS)}")
     version = subprocess.run([args.cxx, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
-    times = {u: [] for u in UNITS}
-    cpu_times = {u: [] for u in UNITS}
+    times = {u: [] for u in units}
+    cpu_times = {u: [] for u in units}
     with tempfile.TemporaryDirectory() as out_dir:
         for r in range(args.rounds):
-            order = UNITS if r % 2 == 0 else list(reversed(UNITS))
+            order = units if r % 2 == 0 else list(reversed(units))
             for u in order:
                 wall, cpu = compile_once(args.cxx, flags, u, out_dir)
                 times[u].append(wall)
                 cpu_times[u].append(cpu)
-        memory = {u: peak_memory_kb(args.cxx, flags, u, out_dir) for u in UNITS} if os.path.exists("/usr/bin/time") else {}
+        memory = {}
+        if os.path.exists("/usr/bin/time"):
+            memory = {u: peak_memory_kb(args.cxx, flags, u, out_dir) for u in units}
     base = statistics.median(times["baseline"])
     cpu_base = statistics.median(cpu_times["baseline"])
     print(f"compile cost, {args.cxx} {' '.join(flags)} ({version}), {platform.machine()}, "
@@ -88,7 +122,7 @@ def main():
           f"{'peak MB':>8}  target")
     result = {"compiler": version, "flags": flags, "rounds": args.rounds, "units": {}}
     failed = []
-    for u in UNITS:
+    for u in units:
         med = statistics.median(times[u])
         ratio = med / base
         cpu = statistics.median(cpu_times[u])

@@ -34,7 +34,8 @@ namespace detail {
 /// Training windows start every `stride` steps by default so that the training set stays near 10,000 windows:
 /// stride 1 (FAST's every-step windows) for datasets up to that size, sparser for larger ones, so fitting the
 /// learned codecs (BPE, residual VQ) stays within seconds on large datasets.
-[[nodiscard]] inline index automatic_stride(std::size_t train_steps, index horizon) noexcept {
+template <class = void>
+[[nodiscard]] index automatic_stride(std::size_t train_steps, index horizon) noexcept {
   constexpr std::size_t target = 10000;
   const auto s = static_cast<index>((train_steps + target - 1) / target);
   return std::clamp<index>(s, 1, std::max<index>(1, horizon));
@@ -81,7 +82,8 @@ struct comparison_context {
 
 /// The comparison's settings as options (each paradigm takes those it has), with the options of `setting` (a
 /// point of a sweep) in their place. A swept horizon gets its own automatic stride unless a stride was given.
-[[nodiscard]] inline json comparison_options(const comparison_settings& s, index stride, const comparison_context& ctx,
+template <class = void>
+[[nodiscard]] json comparison_options(const comparison_settings& s, index stride, const comparison_context& ctx,
                                              const json& setting) {
   json o = {{"horizon", s.horizon}, {"stride", stride}, {"vocab_size", s.vocab_size}, {"scale", s.scale}};
   if (s.saturate) o["symbols"] = "saturate";

@@ -16,9 +16,11 @@ namespace acttok {
 namespace detail {
 
 /// A number for a JSON report: NaN (nothing measured) becomes null rather than an invalid token.
-[[nodiscard]] inline json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+template <class = void>
+[[nodiscard]] json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
-[[nodiscard]] inline double mean_of(const std::vector<double>& v) {
+template <class = void>
+[[nodiscard]] double mean_of(const std::vector<double>& v) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   double s = 0;
   for (const double x : v) s += x;
@@ -26,7 +28,8 @@ namespace detail {
 }
 
 /// Population standard deviation (numpy's default).
-[[nodiscard]] inline double std_of(const std::vector<double>& v) {
+template <class = void>
+[[nodiscard]] double std_of(const std::vector<double>& v) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   const double m = mean_of(v);
   double s = 0;
@@ -35,7 +38,8 @@ namespace detail {
 }
 
 /// The code lengths of the chunks that were encoded (refused ones are NaN).
-[[nodiscard]] inline std::vector<double> encoded_lengths(const paradigm_report& r) {
+template <class = void>
+[[nodiscard]] std::vector<double> encoded_lengths(const paradigm_report& r) {
   std::vector<double> ok;
   for (const double t : r.tokens)
     if (std::isfinite(t)) ok.push_back(t);
@@ -44,7 +48,8 @@ namespace detail {
 
 /// The q-th percentile (q in [0, 100]) with linear interpolation between order statistics (numpy's default);
 /// NaN for no values.
-[[nodiscard]] inline double percentile_of(std::vector<double> v, double q) {
+template <class = void>
+[[nodiscard]] double percentile_of(std::vector<double> v, double q) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::sort(v.begin(), v.end());
   const double pos = q / 100.0 * static_cast<double>(v.size() - 1);
@@ -55,7 +60,8 @@ namespace detail {
 
 /// Tokens (or reals) per step of data over the encoded evaluation chunks: the code spent per step of motion (an
 /// episode's padded tail is not motion). NaN when nothing was encoded.
-[[nodiscard]] inline double tokens_per_step(const paradigm_report& r) {
+template <class = void>
+[[nodiscard]] double tokens_per_step(const paradigm_report& r) {
   double tokens = 0, steps = 0;
   for (std::size_t i = 0; i < r.tokens.size(); ++i)
     if (std::isfinite(r.tokens[i])) {
@@ -66,7 +72,8 @@ namespace detail {
 }
 
 /// How many encoded chunks have a code longer than `budget`.
-[[nodiscard]] inline std::size_t over_budget(const paradigm_report& r, std::int64_t budget) {
+template <class = void>
+[[nodiscard]] std::size_t over_budget(const paradigm_report& r, std::int64_t budget) {
   std::size_t n = 0;
   for (const double t : r.tokens) n += std::isfinite(t) && t > static_cast<double>(budget) ? 1U : 0U;
   return n;
@@ -76,12 +83,14 @@ namespace detail {
 
 /// The trade-off's cost in code: tokens per second of motion when the comparison knows the control rate, else
 /// tokens per step.
-[[nodiscard]] inline double tradeoff_tokens(const comparison& c, const paradigm_report& r) {
+template <class = void>
+[[nodiscard]] double tradeoff_tokens(const comparison& c, const paradigm_report& r) {
   return detail::tokens_per_step(r) * c.settings.rate_hz.value_or(1.0);
 }
 
 /// Which reports lie on the Pareto front of tokens (tradeoff_tokens) against reconstruction MAE, both minimized.
-[[nodiscard]] inline std::vector<bool> tradeoff_front(const comparison& c) {
+template <class = void>
+[[nodiscard]] std::vector<bool> tradeoff_front(const comparison& c) {
   std::vector<double> x, y;
   for (const auto& r : c.paradigms) {
     x.push_back(tradeoff_tokens(c, r));

@@ -86,12 +86,14 @@ struct comparison {
 };
 
 /// A report's name for tables and legends: the paradigm, followed by its swept options ("fast vocab_size=256").
-[[nodiscard]] inline std::string display_name(const std::string& paradigm, const json& setting) {
+template <class = void>
+[[nodiscard]] std::string display_name(const std::string& paradigm, const json& setting) {
   std::string s = paradigm;
   for (auto it = setting.begin(); it != setting.end(); ++it)
     s += " " + it.key() + "=" + (it.value().is_string() ? it.value().get<std::string>() : it.value().dump());
   return s;
 }
-[[nodiscard]] inline std::string display_name(const paradigm_report& r) { return display_name(r.name, r.setting); }
+template <class = void>
+[[nodiscard]] std::string display_name(const paradigm_report& r) { return display_name(r.name, r.setting); }
 
 }  // namespace acttok

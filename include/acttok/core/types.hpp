@@ -31,6 +31,20 @@ using matrix = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>
 using matrix_f = matrix<float>;
 using matrix_d = matrix<double>;
 
+namespace detail {
+template <class Tag, class T>
+struct lazy_type {
+  using type = T;
+};
+}  // namespace detail
+
+/// T, named so that it depends on Tag. A class template that names its concrete types through lazy_t of its own
+/// parameter (`using matrix_d = lazy_t<Tag, acttok::matrix_d>;` at its top) has its member bodies checked only when
+/// it is instantiated: a translation unit that includes it and does not use it pays for parsing, not for the Eigen
+/// and JSON templates the bodies would otherwise instantiate.
+template <class Tag, class T>
+using lazy_t = typename detail::lazy_type<Tag, T>::type;
+
 /// Integer symbol produced by a discrete quantizer (a rounded DCT coefficient, a bin index).
 using symbol = std::int32_t;
 using matrix_i = matrix<symbol>;

@@ -127,7 +127,13 @@ inline vq_part_stats merge(vq_part_stats a, const vq_part_stats& b) {
 
 /// The k-means of every layer on the driver: next() is the pass to map over all parts, absorb() takes its merged
 /// statistics, until done(); finish() gives the fitted tokenizer.
+namespace lazy {
+template <class Tag = void>
 class vq_fitter {
+  using matrix_d = lazy_t<Tag, acttok::matrix_d>;
+  using json = lazy_t<Tag, acttok::json>;
+  using row_vector_x = lazy_t<Tag, Eigen::RowVectorXd>;
+
  public:
   vq_fitter(const vq& blueprint, std::uint64_t total_vectors)
       : opt_(blueprint.codec().settings()), rng_(opt_.seed), total_(total_vectors) {
@@ -153,7 +159,7 @@ class vq_fitter {
       std::sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
       matrix_d sample(static_cast<index>(rows.size()), dim_);
       for (index i = 0; i < sample.rows(); ++i)
-        sample.row(i) = Eigen::Map<const Eigen::RowVectorXd>(rows[static_cast<std::size_t>(i)].second.data(), dim_);
+        sample.row(i) = Eigen::Map<const row_vector_x>(rows[static_cast<std::size_t>(i)].second.data(), dim_);
       updates_ = 0;
       start_lloyd(detail::vq_kmeans_pp(sample, opt_.codes, rng_), std::nullopt);
       return;
@@ -204,6 +210,8 @@ class vq_fitter {
   std::vector<double> mse_;
   bool done_ = false;
 };
+}  // namespace lazy
+using vq_fitter = lazy::vq_fitter<>;
 
 // ---- JSON forms, for shipping passes and statistics between processes (doubles round-trip exactly) -------------
 

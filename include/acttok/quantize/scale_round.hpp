@@ -29,8 +29,13 @@ namespace policy {
 /// the default rounding mode), computed in the input's precision (float32 stays float32, as scipy/numpy do). Fitting records the range of
 /// symbols seen, which becomes the BPE alphabet. Dequantize is s / γ in double (the reference's `coeff / scale`).
 /// @see Pertsch et al. 2025 (FAST); docs/hf-compatibility.md (np.around)
-template <class = void>
+template <class Tag = void>
 class scale_round {
+  using matrix_d = lazy_t<Tag, acttok::matrix_d>;
+  using matrix_f = lazy_t<Tag, acttok::matrix_f>;
+  using matrix_i = lazy_t<Tag, acttok::matrix_i>;
+  using json = lazy_t<Tag, acttok::json>;
+
  public:
   using symbol_type = symbol;
   static constexpr std::string_view kind = "scale_round";
@@ -81,7 +86,7 @@ class scale_round {
 
   /// R×D symbols → R×D coefficients s / γ.
   [[nodiscard]] matrix_d dequantize(const Eigen::Ref<const matrix_i>& s) const {
-    return s.cast<double>() / scale_;
+    return s.template cast<double>() / scale_;
   }
 
   /// Number of non-zero symbols of x: Stable-FAST's complexity, without materialising the symbols.

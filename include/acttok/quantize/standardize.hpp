@@ -25,8 +25,12 @@ namespace policy {
 /// (DCT coefficients of actions fall off with frequency by orders of magnitude).
 /// Symbols are doubles (continuous); the shape R×D is fixed by `fit`.
 /// @see the Fourier flow matching paper (targets in coefficient space)
-template <class = void>
+template <class Tag = void>
 class standardize {
+  using matrix_d = lazy_t<Tag, acttok::matrix_d>;
+  using matrix_f = lazy_t<Tag, acttok::matrix_f>;
+  using json = lazy_t<Tag, acttok::json>;
+
  public:
   using symbol_type = double;
   static constexpr std::string_view kind = "standardize";

@@ -27,8 +27,12 @@ namespace policy {
 /// residual and its adjoint, M_pᵀ W (p − actions_p(z)), in place of a vector-Jacobian product through a network.
 /// The map is read off decode itself (the zero code, then each unit code), so it is what decode renders; building
 /// it checks that decode is affine on a further probe and refuses a tokenizer whose decode is not.
-template <class = void>
+template <class Tag = void>
 class affine_code_map {
+  using matrix_d = lazy_t<Tag, acttok::matrix_d>;
+  using vector_x = lazy_t<Tag, Eigen::VectorXd>;
+  using matrix_x = lazy_t<Tag, Eigen::MatrixXd>;
+
  public:
   /// @param tok     a fitted tokenizer with a continuous code (code values are doubles)
   /// @param length  render length n; @param frozen  d, 0 <= d <= n
@@ -51,7 +55,7 @@ class affine_code_map {
     opt.render_length = length;
     const auto render = [&](const std::vector<double>& z) {
       const matrix_d x = tok.decode(std::span<const double>(z), opt);
-      return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(x.data(), x.size()));
+      return vector_x(Eigen::Map<const vector_x>(x.data(), x.size()));
     };
     affine_code_map m;
     m.length_ = length;
@@ -67,8 +71,8 @@ class affine_code_map {
     }
     // A probe with every entry set: decode must agree with the map to rounding.
     for (index j = 0; j < size; ++j) z[static_cast<std::size_t>(j)] = std::sin(1.0 + static_cast<double>(j));
-    const Eigen::VectorXd zv = Eigen::Map<const Eigen::VectorXd>(z.data(), size);
-    const Eigen::VectorXd probe = render(z);
+    const vector_x zv = Eigen::Map<const vector_x>(z.data(), size);
+    const vector_x probe = render(z);
     const double dev = (probe - m.apply(zv)).cwiseAbs().maxCoeff();
     const double scale = 1.0 + probe.cwiseAbs().maxCoeff();
     if (!(dev <= 1e-9 * scale))
@@ -88,30 +92,30 @@ class affine_code_map {
 
   /// M: (n·D)×|z|.  b: n·D.
   [[nodiscard]] const matrix_d& linear() const noexcept { return linear_; }
-  [[nodiscard]] const Eigen::VectorXd& offset() const noexcept { return offset_; }
+  [[nodiscard]] const vector_x& offset() const noexcept { return offset_; }
   /// M_p = the first d·D rows of M (the frozen actions' block).
   [[nodiscard]] matrix_d prefix_operator() const { return linear_.topRows(frozen_ * dims_); }
   /// M_p⁺: |z|×(d·D).
   [[nodiscard]] const matrix_d& prefix_pseudo_inverse() const noexcept { return pinv_; }
 
   /// M z + b: the flattened actions of a code. @throws invalid_input on a code of the wrong size
-  [[nodiscard]] Eigen::VectorXd apply(const Eigen::Ref<const Eigen::VectorXd>& z) const {
+  [[nodiscard]] vector_x apply(const Eigen::Ref<const vector_x>& z) const {
     check_code(z, "affine_code_map::apply");
     return linear_ * z + offset_;
   }
 
   /// p − (M_p z + b_p): how far a code's first d actions are from the frozen ones (flattened row-major, d·D).
   /// @throws invalid_input on wrong sizes
-  [[nodiscard]] Eigen::VectorXd prefix_residual(const Eigen::Ref<const Eigen::VectorXd>& z,
+  [[nodiscard]] vector_x prefix_residual(const Eigen::Ref<const vector_x>& z,
                                                 const Eigen::Ref<const matrix_d>& prefix) const {
     check_code(z, "affine_code_map::prefix_residual");
-    const Eigen::VectorXd p = flat_prefix(prefix, "affine_code_map::prefix_residual");
+    const vector_x p = flat_prefix(prefix, "affine_code_map::prefix_residual");
     const index m = frozen_ * dims_;
     return p - linear_.topRows(m) * z - offset_.head(m);
   }
 
   /// M_pᵀ r: the direction in code space that reduces a (weighted) prefix residual r, for guidance.
-  [[nodiscard]] Eigen::VectorXd adjoint(const Eigen::Ref<const Eigen::VectorXd>& r) const {
+  [[nodiscard]] vector_x adjoint(const Eigen::Ref<const vector_x>& r) const {
     if (r.size() != frozen_ * dims_)
       detail::raise<invalid_input>("affine_code_map::adjoint: residual has ", r.size(), " entries, expected ",
                                    frozen_ * dims_, " (d·D)");
@@ -119,31 +123,31 @@ class affine_code_map {
   }
 
   /// z + M_p⁺ (p − M_p z − b_p): the code nearest to z whose first d actions are the frozen ones.
-  [[nodiscard]] Eigen::VectorXd project(const Eigen::Ref<const Eigen::VectorXd>& z,
+  [[nodiscard]] vector_x project(const Eigen::Ref<const vector_x>& z,
                                         const Eigen::Ref<const matrix_d>& prefix) const {
     return z + pinv_ * prefix_residual(z, prefix);
   }
 
  private:
-  void check_code(const Eigen::Ref<const Eigen::VectorXd>& z, const char* where) const {
+  void check_code(const Eigen::Ref<const vector_x>& z, const char* where) const {
     if (z.size() != code_size())
       detail::raise<invalid_input>(where, ": code has ", z.size(), " values, expected ", code_size());
   }
-  [[nodiscard]] Eigen::VectorXd flat_prefix(const Eigen::Ref<const matrix_d>& prefix, const char* where) const {
+  [[nodiscard]] vector_x flat_prefix(const Eigen::Ref<const matrix_d>& prefix, const char* where) const {
     if (prefix.rows() != frozen_ || prefix.cols() != dims_)
       detail::raise<invalid_input>(where, ": prefix is ", prefix.rows(), "x", prefix.cols(), ", expected ", frozen_,
                                    "x", dims_);
     const matrix_d p = prefix;  // row-major: flattening matches the actions' order
-    return Eigen::Map<const Eigen::VectorXd>(p.data(), p.size());
+    return Eigen::Map<const vector_x>(p.data(), p.size());
   }
 
   void build_prefix() {
     const index m = frozen_ * dims_;
     pinv_ = matrix_d::Zero(code_size(), m);
     if (m == 0) return;
-    const Eigen::MatrixXd a = linear_.topRows(m);
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    const Eigen::VectorXd& s = svd.singularValues();
+    const matrix_x a = linear_.topRows(m);
+    const Eigen::JacobiSVD<matrix_x> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    const vector_x& s = svd.singularValues();
     const double tol =
         static_cast<double>(std::max(m, code_size())) * std::numeric_limits<double>::epsilon() * (s.size() ? s[0] : 0);
     for (index i = 0; i < s.size(); ++i) {
@@ -155,7 +159,7 @@ class affine_code_map {
 
   index length_ = 0, dims_ = 0, frozen_ = 0, rank_ = 0;
   matrix_d linear_;
-  Eigen::VectorXd offset_;
+  vector_x offset_;
   matrix_d pinv_;
 };
 }  // namespace policy

@@ -51,8 +51,12 @@ namespace policy {
 /// Note: for the full orthonormal DCT with W = I, AAᵀ = I, and the least change in the coefficients is the least
 /// change in time: the projection overwrites the d frozen rows and leaves the others as they were. A smooth
 /// continuation needs frequency weights (frequency_weights) or a short basis (truncated DCT, B-splines).
-template <class = void>
+template <class Tag = void>
 class prefix_projection {
+  using matrix_d = lazy_t<Tag, acttok::matrix_d>;
+  using vector_x = lazy_t<Tag, Eigen::VectorXd>;
+  using matrix_x = lazy_t<Tag, Eigen::MatrixXd>;
+
  public:
   /// @param synthesis  n×r synthesis matrix (synthesis_matrix)
   /// @param frozen     d, the number of frozen leading actions, 0 <= d <= n
@@ -69,7 +73,7 @@ class prefix_projection {
     if (frozen < 0 || frozen > n)
       detail::raise<invalid_input>(where, ": frozen prefix of ", frozen, " actions, expected [0, ", n,
                                    "] (the chunk length)");
-    Eigen::VectorXd inv_w = Eigen::VectorXd::Ones(r);
+    vector_x inv_w = vector_x::Ones(r);
     if (!weights.empty()) {
       if (static_cast<index>(weights.size()) != r)
         detail::raise<invalid_input>(where, ": ", weights.size(), " weights for ", r, " coefficient rows");
@@ -84,11 +88,11 @@ class prefix_projection {
     chunk_correction_ = matrix_d::Zero(n, frozen);
     if (frozen == 0) return;
     const matrix_d b = synthesis_.topRows(frozen) * inv_w.asDiagonal();
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const Eigen::VectorXd& sigma = svd.singularValues();
+    const Eigen::JacobiSVD<matrix_x> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const vector_x& sigma = svd.singularValues();
     const double tol = static_cast<double>(std::max(frozen, r)) * std::numeric_limits<double>::epsilon() *
                        (sigma.size() > 0 ? sigma[0] : 0.0);
-    Eigen::MatrixXd pinv = Eigen::MatrixXd::Zero(r, frozen);  // B⁺ = V Σ⁺ Uᵀ
+    matrix_x pinv = matrix_x::Zero(r, frozen);  // B⁺ = V Σ⁺ Uᵀ
     for (index i = 0; i < sigma.size(); ++i) {
       if (sigma[i] <= tol) continue;
       ++rank_;

@@ -52,8 +52,15 @@ namespace policy {
 /// BEAST composes this with `uniform_bins` (plain convention, range fitted on the control points) and the
 /// `direct` codec, giving a fixed n·D tokens per chunk, ordered basis-major as in the paper.
 /// @see BEAST (Zhou et al. 2025), OmniSAT
-template <class = void>
+template <class Tag = void>
 class bspline {
+  using matrix_d = lazy_t<Tag, acttok::matrix_d>;
+  using matrix_f = lazy_t<Tag, acttok::matrix_f>;
+  using json = lazy_t<Tag, acttok::json>;
+  using vector_x = lazy_t<Tag, Eigen::VectorXd>;
+  using row_vector_x = lazy_t<Tag, Eigen::RowVectorXd>;
+  using matrix_x = lazy_t<Tag, Eigen::MatrixXd>;
+
  public:
   static constexpr std::string_view kind = "bspline";
 
@@ -162,7 +169,7 @@ class bspline {
   }
 
   /// Writes the n basis values at t into `row` (Cox–de Boor, only the p + 1 non-zero ones are computed).
-  void basis_row(double t, Eigen::Ref<Eigen::RowVectorXd> row) const {
+  void basis_row(double t, Eigen::Ref<row_vector_x> row) const {
     const index p = opt_.degree;
     const index n = opt_.control_points;
     row.setZero();
@@ -196,7 +203,7 @@ class bspline {
     matrix_d b(m, opt_.control_points);
     for (index i = 0; i < m; ++i) {
       const double t = m == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(m - 1);
-      Eigen::RowVectorXd row(opt_.control_points);
+      row_vector_x row(opt_.control_points);
       basis_row(i == m - 1 && m > 1 ? 1.0 : t, row);  // the last sample is exactly t = 1
       b.row(i) = row;
     }
@@ -207,12 +214,12 @@ class bspline {
     const index n = opt_.control_points;
     if (h == 1) return matrix_d::Ones(n, 1);  // constant: every control point is the one sample
     const matrix_d b = build_eval(h);
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(b, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    const Eigen::VectorXd& sigma = svd.singularValues();
+    const Eigen::JacobiSVD<matrix_x> svd(b, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    const vector_x& sigma = svd.singularValues();
     // Singular values below this are numerically zero (rank-deficient B): their components are dropped, which is
     // what the λ → 0⁺ limit of ridge does.
     const double cutoff = sigma.size() > 0 ? sigma[0] * static_cast<double>(std::max(h, n)) * 1e-15 : 0.0;
-    Eigen::VectorXd gain(sigma.size());
+    vector_x gain(sigma.size());
     for (index i = 0; i < sigma.size(); ++i) {
       const double s = sigma[i];
       gain[i] = s <= cutoff ? 0.0 : s / (s * s + opt_.lambda);

@@ -31,8 +31,12 @@ namespace policy {
 /// batch forms run many chunks per call without allocating per chunk. Results agree with the plain product
 /// (`basis(H) * chunk`) to rounding (a few ulps), not bit for bit, and may differ in the last bits between CPUs.
 /// @see Pertsch et al. 2025 (FAST), DCT step; Fourier flow matching eqs. 1–2.
-template <class = void>
+template <class Tag = void>
 class dct2 {
+  using matrix_d = lazy_t<Tag, acttok::matrix_d>;
+  using matrix_f = lazy_t<Tag, acttok::matrix_f>;
+  using json = lazy_t<Tag, acttok::json>;
+
  public:
   static constexpr std::string_view kind = "dct2";
 
@@ -224,7 +228,9 @@ class dct2 {
                                 coeffs.cols(), 0, coeffs.cols(), 1, n});
       return out;
     }
-    return synthesis<S>(r, n) * coeffs;
+    matrix<S> out(n, coeffs.cols());
+    synthesize_into<S>(synthesis<S>(r, n), coeffs, out);
+    return out;
   }
 
   template <Real S>
@@ -246,8 +252,25 @@ class dct2 {
       return out;
     }
     const matrix<S> synth = synthesis<S>(r, n);
-    for (index c = 0; c < count; ++c) out.middleRows(c * n, n).noalias() = synth * stacked.middleRows(c * r, r);
+    for (index c = 0; c < count; ++c) synthesize_into<S>(synth, stacked.middleRows(c * r, r), out.middleRows(c * n, n));
     return out;
+  }
+
+  // out = synth · coeffs, each sum in the order of k. A plain loop: the matrices are small, and Eigen's general
+  // matrix product would add about a second and a half of compile time to every program that decodes.
+  template <Real S>
+  static void synthesize_into(const matrix<S>& synth, const Eigen::Ref<const matrix<S>>& coeffs,
+                              Eigen::Ref<matrix<S>> out) {
+    const index d = coeffs.cols();
+    for (index i = 0; i < synth.rows(); ++i) {
+      S* row = out.row(i).data();
+      std::fill(row, row + d, S(0));
+      for (index k = 0; k < synth.cols(); ++k) {
+        const S w = synth(i, k);
+        const S* c = coeffs.row(k).data();
+        for (index j = 0; j < d; ++j) row[j] += w * c[j];
+      }
+    }
   }
 
   // The n×r matrix rendering r cosine coefficients at n samples with the reference length's normalisation

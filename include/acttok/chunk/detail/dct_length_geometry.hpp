@@ -47,6 +47,7 @@ struct dct_length_geometry {
   // The rounding bounds of length_info per unit of max|x| (err) and of max|x|² (term).
   double err_unit = 0, term_unit = 0;
 
+  template <class = void>  // built on first use: a translation unit that never counts windows compiles none of it
   [[nodiscard]] static const dct_length_geometry& of(index h) {
     struct build {
       dct_length_geometry operator()(index n) const {

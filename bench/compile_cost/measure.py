@@ -9,7 +9,8 @@ and their ratios to baseline.cpp (Eigen/Dense + nlohmann/json, included and unus
   bench/compile_cost/measure.py [--rounds 5] [--cxx g++] [--flags "-O2"] [--units umbrella,...] [--json out.json]
 
 std_headers is generated: the baseline plus every standard header acttok's headers include, the part of the
-umbrella's cost that is the standard library's.
+umbrella's cost that is the standard library's. fast_round_trip_extern is fast_round_trip.cpp compiled with
+ACTTOK_EXTERN_TEMPLATES: its cost in a program that compiles the paradigms once, in another file.
 
 The targets the project holds itself to: umbrella.cpp <= 2x the baseline, fast_round_trip.cpp <= 5x (judged on
 the wall time).
@@ -28,7 +29,11 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
-UNITS = ["baseline", "std_headers", "umbrella", "fast_round_trip", "fast_own_headers", "any_tokenizer_by_name"]
+UNITS = ["baseline", "std_headers", "umbrella", "fast_round_trip", "fast_round_trip_extern", "fast_own_headers",
+         "any_tokenizer_by_name"]
+# Units that compile another unit's source with extra flags: fast_round_trip_extern is one translation unit of a
+# program in the explicit-instantiation mode (the paradigms compiled once, in another file).
+VARIANTS = {"fast_round_trip_extern": ("fast_round_trip", ["-DACTTOK_EXTERN_TEMPLATES"])}
 TARGETS = {"umbrella": 2.0, "fast_round_trip": 5.0}
 
 
@@ -50,6 +55,8 @@ def standard_headers():
 
 
 def source_of(unit, out_dir):
+    if unit in VARIANTS:
+        return source_of(VARIANTS[unit][0], out_dir)
     if unit != "std_headers":
         return os.path.join(HERE, unit + ".cpp")
     path = os.path.join(out_dir, "std_headers.cpp")
@@ -61,10 +68,14 @@ def source_of(unit, out_dir):
     return path
 
 
+def compile_command(cxx, flags, unit, out_dir):
+    extra = VARIANTS[unit][1] if unit in VARIANTS else []
+    return [cxx, "-std=c++20", *flags, *extra, "-I", os.path.join(ROOT, "include"), "-I", eigen_include(), "-c",
+            source_of(unit, out_dir), "-o", os.path.join(out_dir, unit + ".o")]
+
+
 def compile_once(cxx, flags, unit, out_dir):
-    source = source_of(unit, out_dir)
-    cmd = [cxx, "-std=c++20", *flags, "-I", os.path.join(ROOT, "include"), "-I", eigen_include(), "-c", source,
-           "-o", os.path.join(out_dir, unit + ".o")]
+    cmd = compile_command(cxx, flags, unit, out_dir)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
@@ -77,9 +88,7 @@ def compile_once(cxx, flags, unit, out_dir):
 
 
 def peak_memory_kb(cxx, flags, unit, out_dir):
-    source = source_of(unit, out_dir)
-    cmd = ["/usr/bin/time", "-f", "%M", cxx, "-std=c++20", *flags, "-I", os.path.join(ROOT, "include"), "-I",
-           eigen_include(), "-c", source, "-o", os.path.join(out_dir, unit + ".o")]
+    cmd = ["/usr/bin/time", "-f", "%M", *compile_command(cxx, flags, unit, out_dir)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     lines = [l for l in proc.stderr.strip().splitlines() if re.fullmatch(r"\d+", l.strip())]
     return int(lines[-1]) if lines else None
@@ -131,7 +140,7 @@ def main():
         verdict = "" if target is None else (f"<= {target:g}x " + ("met" if ratio <= target else "MISSED"))
         if target is not None and ratio > target:
             failed.append(u)
-        print(f"{u + '.cpp':<24} {med:8.2f} {ratio:11.2f} {cpu:7.2f} {cpu / cpu_base:11.2f} "
+        print(f"{u:<24} {med:8.2f} {ratio:11.2f} {cpu:7.2f} {cpu / cpu_base:11.2f} "
               f"{(mb or 0) / 1024:8.0f}  {verdict}")
         result["units"][u] = {"seconds": med, "ratio": ratio, "cpu_seconds": cpu, "cpu_ratio": cpu / cpu_base,
                               "peak_kb": mb, "all_seconds": times[u]}

@@ -402,6 +402,11 @@ template <class P, class... L>
 template <class P, int Part, int Parts>
 using in_part = std::conditional_t<index_in<P>(builtin_paradigms{}) % Parts == Part, P, outside_part<P, Part>>;
 
+/// The Tag of P's tokenizer class in part `Part` of `Parts`: void (the tokenizer itself) where P is compiled,
+/// outside_part<P, Part> (an empty class, below) elsewhere.
+template <class P, int Part, int Parts>
+using tokenizer_tag_in_part = std::conditional_t<std::same_as<in_part<P, Part, Parts>, P>, void, outside_part<P, Part>>;
+
 /// The registry's list in part `Part`: every built-in paradigm in part 0, none (a list of each part's own) after it.
 template <int Part>
 struct empty_part : paradigm_list<> {};
@@ -532,9 +537,17 @@ policy::any_tokenizer<V> policy::any_tokenizer<V>::from_json(const json& file) {
 
 }  // namespace acttok
 
+namespace acttok {
+/// Stands for the built-in paradigm P's tokenizer class in the parts of the explicit-instantiation mode that do not
+/// compile it: an explicit instantiation of it compiles nothing.
+template <Normalizer N, Chunker K, Transform T, Quantizer Q, Codec C, class P, int Part>
+class tokenizer<N, K, T, Q, C, detail::outside_part<P, Part>> {};
+}  // namespace acttok
+
 // The opt-in explicit-instantiation mode (acttok/extern_templates.hpp): with ACTTOK_EXTERN_TEMPLATES, the built-in
-// registry and each built-in paradigm behind it are compiled only by the translation units that write
-// ACTTOK_INSTANTIATE_PARADIGMS() or its parts, whichever acttok header a translation unit includes.
+// registry and each built-in paradigm's entry behind it are compiled only by the translation units that write
+// ACTTOK_INSTANTIATE_PARADIGMS() or its parts, whichever acttok header a translation unit includes (the tokenizer
+// classes are declared beside their aliases, ACTTOK_DETAIL_EXTERN_TOKENIZER).
 #ifdef ACTTOK_EXTERN_TEMPLATES
 extern template std::vector<acttok::any_tokenizer::paradigm_entry>
 acttok::any_tokenizer::paradigms<acttok::builtin_paradigms>();

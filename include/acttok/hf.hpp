@@ -24,6 +24,7 @@ namespace acttok {
 /// invalid_input).
 /// @see docs/hf-compatibility.md, docs/hf-exactness.md
 using fast_hf = tokenizer<identity_normalizer, fixed_chunker, scipy_dct2, scale_round, hf_bpe>;
+ACTTOK_DETAIL_EXTERN_TOKENIZER(fast_hf);
 
 struct fast_hf_options {
   index horizon = 10;              ///< T of the training chunks (and the decode horizon written to processor_config)

@@ -42,6 +42,7 @@ struct enum_names<chunk_starts> {
 
 /// FAST (Pertsch et al. 2025): DCT-II, round(γ·x), BPE over integer symbols, fixed chunks.
 using fast = tokenizer<quantile_normalizer, fixed_chunker, dct2, scale_round, bpe>;
+ACTTOK_DETAIL_EXTERN_TOKENIZER(fast);
 
 struct fast_options {
   index horizon = 10;                ///< H (openpi LIBERO: 10)
@@ -95,6 +96,7 @@ struct fast_paradigm {
 /// Stable-FAST: FAST's transform, quantizer and BPE with variable-length chunks of constant complexity (the count
 /// of non-zero quantized DCT coefficients), Algorithm 1 of the paper.
 using stable_fast = tokenizer<quantile_normalizer, complexity_targeted_chunker, dct2, scale_round, bpe>;
+ACTTOK_DETAIL_EXTERN_TOKENIZER(stable_fast);
 
 struct stable_fast_options {
   complexity_targeted_chunker::options chunker{};  ///< initial length 10 (level 2), stride 1, calibrated target
@@ -136,6 +138,7 @@ struct stable_fast_paradigm {
 /// FAST's transform, quantizer and BPE with variable-length chunks of a near-constant BPE token count
 /// (token_targeted_chunker: Stable-FAST's rules with the token count as the complexity).
 using token_targeted = tokenizer<quantile_normalizer, token_targeted_chunker, dct2, scale_round, bpe>;
+ACTTOK_DETAIL_EXTERN_TOKENIZER(token_targeted);
 
 struct token_targeted_options {
   token_targeted_chunker::options chunker{};  ///< initial length 10, stride 1, calibrated target, 4 rounds
@@ -181,6 +184,7 @@ struct token_targeted_paradigm {
 
 /// Per-dimension uniform bins, one token per value (OpenVLA's ActionTokenizer semantics), time domain.
 using binning = tokenizer<quantile_normalizer, fixed_chunker, identity_transform, uniform_bins, direct>;
+ACTTOK_DETAIL_EXTERN_TOKENIZER(binning);
 
 struct binning_options {
   index horizon = 1;               ///< OpenVLA predicts one step (H = 1)
@@ -224,6 +228,7 @@ struct binning_paradigm {
 
 /// Residual vector quantization of the flattened H×D chunk: L layers × K codes, one token per layer.
 using vq = tokenizer<quantile_normalizer, fixed_chunker, identity_transform, identity_quantizer, residual_vq>;
+ACTTOK_DETAIL_EXTERN_TOKENIZER(vq);
 
 struct vq_options {
   index horizon = 8;     ///< MiniVLA LIBERO/Bridge: 8
@@ -269,6 +274,7 @@ struct vq_paradigm {
 /// The first K DCT coefficients per dimension as a continuous D×K code, standardized per coefficient (the
 /// flow-matching target), rendered back at any rate.
 using fourier_flow = tokenizer<quantile_normalizer, fixed_chunker, dct2, standardize, passthrough>;
+ACTTOK_DETAIL_EXTERN_TOKENIZER(fourier_flow);
 
 struct fourier_flow_options {
   index horizon = 10;  ///< reference length N of the coefficients
@@ -304,6 +310,7 @@ struct fourier_flow_paradigm {
 /// Clamped uniform B-spline control points per dimension, uniformly binned over their fitted range, one token
 /// each: a fixed N·D tokens per chunk (BEAST, Zhou et al. 2025).
 using bspline_tokenizer = tokenizer<quantile_normalizer, fixed_chunker, bspline, uniform_bins, direct>;
+ACTTOK_DETAIL_EXTERN_TOKENIZER(bspline_tokenizer);
 
 struct bspline_options {
   index horizon = 10;

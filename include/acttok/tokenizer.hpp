@@ -66,8 +66,10 @@ struct fit_options {
 /// and back. Flattening between Q and C is row-major over [R, D] (FAST's order: all dimensions' frequency 0 first).
 /// Decoding a variable-length code infers H from the symbol count; a count that is not a multiple of D is a
 /// decode_error, never a silent reshape.
+/// `Tag` is always void for a tokenizer; the explicit-instantiation mode (acttok/extern_templates.hpp) names other
+/// tags to stand for a paradigm in the parts of a program that do not compile it.
 /// @see docs/architecture.md; Pertsch et al. 2025 (FAST)
-template <Normalizer N, Chunker K, Transform T, Quantizer Q, Codec C>
+template <Normalizer N, Chunker K, Transform T, Quantizer Q, Codec C, class Tag = void>
 class tokenizer {
   static_assert(std::same_as<typename Q::symbol_type, typename C::symbol_type>,
                 "tokenizer: the codec cannot take the quantizer's output (Q::symbol_type differs from "
@@ -550,3 +552,18 @@ class tokenizer {
 };
 
 }  // namespace acttok
+
+/// The class of the tokenizer type `Tok` with the tag given after it (void: the tokenizer itself), spelled as an
+/// explicit instantiation must spell it (the template's name and arguments, not an alias).
+#define ACTTOK_DETAIL_TOKENIZER_CLASS(Tok, ...)                                                                        \
+  ::acttok::tokenizer<Tok::normalizer_type, Tok::chunker_type, Tok::transform_type, Tok::quantizer_type,               \
+                      Tok::codec_type, __VA_ARGS__>
+
+/// Written after each built-in paradigm's alias: under ACTTOK_EXTERN_TEMPLATES (acttok/extern_templates.hpp) it
+/// declares the alias's class `extern template`, so that a translation unit using it (acttok::fast, …) leaves its
+/// members to the file that writes ACTTOK_INSTANTIATE_PARADIGMS(); elsewhere it declares nothing.
+#ifdef ACTTOK_EXTERN_TEMPLATES
+#define ACTTOK_DETAIL_EXTERN_TOKENIZER(Tok) extern template class ACTTOK_DETAIL_TOKENIZER_CLASS(Tok, void)
+#else
+#define ACTTOK_DETAIL_EXTERN_TOKENIZER(Tok) static_assert(true, "ACTTOK_DETAIL_EXTERN_TOKENIZER() takes a semicolon")
+#endif

@@ -360,7 +360,13 @@ class tokenizer {
   [[nodiscard]] std::int64_t vocab_size() const
     requires DiscreteCodec<C>
   {
-    return codec_.vocab_size();
+    // Clang 14 compiles a constrained member in an explicit instantiation of the class whatever its constraint (the
+    // explicit-instantiation mode instantiates the continuous paradigms too), so the body must compile for them.
+    if constexpr (DiscreteCodec<C>) {
+      return codec_.vocab_size();
+    } else {
+      return 0;
+    }
   }
 
   // ---- files --------------------------------------------------------------------------------------------------

@@ -7,7 +7,7 @@
 #include <cstdio>
 
 std::size_t fitted_vocabulary(const char* paradigm, const acttok::dataset<double>& data);
-double worst_direct_round_trip_error(const acttok::dataset<double>& data);
+int paradigms_fitted_directly(const acttok::dataset<double>& data);
 
 int main() {
   acttok::dataset<double> data;
@@ -29,7 +29,8 @@ int main() {
   }
   const std::size_t vocabulary = fitted_vocabulary("fast", data);  // BPE stops early on so little data
   std::printf("consumer: fast fitted by the other translation unit, vocabulary %zu\n", vocabulary);
-  const double direct_error = worst_direct_round_trip_error(data);
-  std::printf("consumer: every paradigm's class used directly, worst max error %.4f\n", direct_error);
-  return vocabulary > 0 && vocabulary <= 300 && direct_error < 1.0 ? 0 : 1;
+  const int fitted = paradigms_fitted_directly(data);
+  const auto paradigms = static_cast<int>(acttok::any_tokenizer::names().size());
+  std::printf("consumer: %d of %d paradigms fitted through their classes directly\n", fitted, paradigms);
+  return vocabulary > 0 && vocabulary <= 300 && fitted == paradigms ? 0 : 1;
 }

@@ -43,7 +43,16 @@ if(ACTTOK_INSTALL)
   set(ACTTOK_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/acttok)
   install(TARGETS acttok EXPORT acttokTargets FILE_SET HEADERS FILE_SET optional_headers)
   install(EXPORT acttokTargets NAMESPACE acttok:: DESTINATION ${ACTTOK_CMAKE_DIR})
-  configure_package_config_file(cmake/acttokConfig.cmake.in ${PROJECT_BINARY_DIR}/acttokConfig.cmake
+  # find_package(acttok): the two libraries the headers include, then the exported target.
+  file(WRITE ${PROJECT_BINARY_DIR}/acttokConfig.cmake.in [=[
+@PACKAGE_INIT@
+include(CMakeFindDependencyMacro)
+find_dependency(Eigen3 3.4 NO_MODULE)
+find_dependency(nlohmann_json 3.10)
+include("${CMAKE_CURRENT_LIST_DIR}/acttokTargets.cmake")
+check_required_components(acttok)
+]=])
+  configure_package_config_file(${PROJECT_BINARY_DIR}/acttokConfig.cmake.in ${PROJECT_BINARY_DIR}/acttokConfig.cmake
                                 INSTALL_DESTINATION ${ACTTOK_CMAKE_DIR})
   write_basic_package_version_file(${PROJECT_BINARY_DIR}/acttokConfigVersion.cmake
                                    COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
@@ -51,9 +60,58 @@ if(ACTTOK_INSTALL)
           DESTINATION ${ACTTOK_CMAKE_DIR})
 endif()
 
-if(ACTTOK_BUILD_TESTS OR ACTTOK_BUILD_BENCHMARKS OR ACTTOK_BUILD_EXAMPLES)
-  include(cmake/acttok_warnings.cmake)
+# The project's own programs: warnings as errors and optional sanitizers (never for consumers), the shared data.
+set(ACTTOK_SANITIZE "" CACHE STRING "Sanitizers for tests, e.g. address,undefined or thread")
+# Where the real datasets live; tests and benchmarks skip, saying so, when it does not exist.
+set(ACTTOK_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Directory of the shared action datasets")
+function(acttok_project_target target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
+                                           -Wold-style-cast -Wno-missing-field-initializers -Werror)
+  target_compile_definitions(${target} PRIVATE ACTTOK_SHARED_DATA_DIR="${ACTTOK_SHARED_DATA_DIR}")
+  if(ACTTOK_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=${ACTTOK_SANITIZE} -fno-sanitize-recover=all
+                                             -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=${ACTTOK_SANITIZE})
+  endif()
+endfunction()
+
+# The run-time registry (any_tokenizer's paradigms) and the built-in tokenizer classes, compiled once for all the
+# project's programs that make, load or use them (test areas, fuzz targets, the tool and studies, the Python module)
+# by the library's own explicit-instantiation mode: a static library `target` of ACTTOK_REGISTRY_PARTS parts
+# (tests/instantiate_paradigms.cpp once per part). More parts cost more compiler time in all (each parses the
+# headers and compiles what its paradigms share) and shorten the wall time only where cores would otherwise wait; on
+# two cores the other programs keep both busy, hence one part by default. Position-independent with hidden symbols,
+# so the Python module links it too. Further arguments are compile options of the parts.
+set(ACTTOK_REGISTRY_PARTS 1 CACHE STRING "Parts the programs' registry instantiation is compiled in")
+if(NOT ACTTOK_REGISTRY_PARTS MATCHES "^[1-9][0-9]*$")
+  message(FATAL_ERROR "ACTTOK_REGISTRY_PARTS is '${ACTTOK_REGISTRY_PARTS}', expected a whole number of at least 1")
 endif()
+function(acttok_registry_instance target)
+  set(objects "")
+  math(EXPR last_part "${ACTTOK_REGISTRY_PARTS} - 1")
+  foreach(part RANGE ${last_part})
+    set(object_library ${target}_part${part})
+    add_library(${object_library} OBJECT ${PROJECT_SOURCE_DIR}/tests/instantiate_paradigms.cpp)
+    target_link_libraries(${object_library} PRIVATE acttok::acttok)
+    target_compile_definitions(${object_library} PRIVATE ACTTOK_EXTERN_TEMPLATES ACTTOK_REGISTRY_PART=${part}
+                                                         ACTTOK_REGISTRY_PARTS=${ACTTOK_REGISTRY_PARTS})
+    set_target_properties(${object_library} PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
+                                                       VISIBILITY_INLINES_HIDDEN ON)
+    target_compile_options(${object_library} PRIVATE ${ARGN})
+    if(NOT SKBUILD)  # pip install . builds with the user's compiler: no -Werror there
+      acttok_project_target(${object_library})
+    endif()
+    list(APPEND objects $<TARGET_OBJECTS:${object_library}>)
+  endforeach()
+  add_library(${target} STATIC ${objects})
+  set_target_properties(${target} PROPERTIES LINKER_LANGUAGE CXX)
+  target_link_libraries(${target} PUBLIC acttok::acttok)
+  target_compile_definitions(${target} PUBLIC ACTTOK_EXTERN_TEMPLATES)
+endfunction()
+if(ACTTOK_BUILD_TESTS OR ACTTOK_BUILD_EXAMPLES OR ACTTOK_BUILD_PYTHON)
+  acttok_registry_instance(acttok_registry_instance)
+endif()
+
 if(ACTTOK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -12,7 +12,9 @@ file(GLOB ACTTOK_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/actt
 # The library target is already called `acttok`, so the tool's target is acttok_tool with the output name acttok.
 add_executable(acttok_tool ${ACTTOK_TOOL_SOURCES})
 set_target_properties(acttok_tool PROPERTIES OUTPUT_NAME acttok)
-target_link_libraries(acttok_tool PRIVATE acttok::acttok CLI11::CLI11 HDF5::HDF5)
+# acttok_registry_instance: the paradigms behind any_tokenizer are compiled once for the project's programs (the
+# explicit-instantiation mode, CMakeLists.txt at the top), not again by the tool.
+target_link_libraries(acttok_tool PRIVATE acttok::acttok acttok_registry_instance CLI11::CLI11 HDF5::HDF5)
 target_compile_definitions(acttok_tool PRIVATE ACTTOK_WITH_HDF5)
 acttok_project_target(acttok_tool)
 # Every translation unit that includes any_tokenizer.hpp instantiates all paradigms (minutes of compile time each);
@@ -23,10 +25,10 @@ set_source_files_properties(acttok/common.cpp acttok/compare.cpp acttok/commands
 
 # Real-time chunking study: splice smoothness per dataset, paradigm, delay and splice policy (docs/runtime.md).
 add_executable(acttok_rtc_study rtc_study.cpp)
-target_link_libraries(acttok_rtc_study PRIVATE acttok::acttok)
+target_link_libraries(acttok_rtc_study PRIVATE acttok::acttok acttok_registry_instance)
 acttok_project_target(acttok_rtc_study)
 
 # Sweep on the shared datasets: the best setting per paradigm under an error budget (docs/compare.md).
 add_executable(acttok_sweep_best sweep_best.cpp)
-target_link_libraries(acttok_sweep_best PRIVATE acttok::acttok)
+target_link_libraries(acttok_sweep_best PRIVATE acttok::acttok acttok_registry_instance)
 acttok_project_target(acttok_sweep_best)

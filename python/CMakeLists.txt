@@ -13,10 +13,9 @@ find_package(nanobind CONFIG REQUIRED)
 
 # NOMINSIZE: nanobind builds for size (-Os) by default, which would slow the kernels in the headers.
 nanobind_add_module(_acttok NB_STATIC NOMINSIZE src/module.cpp src/arrays.cpp src/tokenizer.cpp src/metrics.cpp
-                    src/split_fit.cpp src/instantiate_paradigms.cpp)
-target_link_libraries(_acttok PRIVATE acttok::acttok)
-# Several sources use the run-time registry; instantiate_paradigms.cpp compiles it for all of them.
-target_compile_definitions(_acttok PRIVATE ACTTOK_EXTERN_TEMPLATES)
+                    src/split_fit.cpp)
+# Several sources use the run-time registry: the project's one instantiation of it (CMakeLists.txt at the top).
+target_link_libraries(_acttok PRIVATE acttok::acttok acttok_registry_instance)
 target_compile_features(_acttok PRIVATE cxx_std_20)
 
 if(SKBUILD)

@@ -1,38 +1,8 @@
 # SPDX-License-Identifier: Apache-2.0
 find_package(doctest 2.4 REQUIRED)
 
-# The run-time registry (any_tokenizer's paradigms) is compiled once for every test program, by the library's own
-# explicit-instantiation mode, rather than by each test area that uses it: a static library `target` of
-# ACTTOK_REGISTRY_PARTS parts (instantiate_paradigms.cpp once per part). More parts cost more compiler time in all
-# (each parses the headers and compiles what its paradigms share) and shorten the wall time only where cores would
-# otherwise wait; on two cores the test areas keep both busy, hence one part by default. Further arguments are
-# compile options of the parts.
-set(ACTTOK_REGISTRY_PARTS 1 CACHE STRING "Parts the test programs' registry instantiation is compiled in")
-if(NOT ACTTOK_REGISTRY_PARTS MATCHES "^[1-9][0-9]*$")
-  message(FATAL_ERROR "ACTTOK_REGISTRY_PARTS is '${ACTTOK_REGISTRY_PARTS}', expected a whole number of at least 1")
-endif()
-function(acttok_registry_instance target)
-  set(objects "")
-  math(EXPR last_part "${ACTTOK_REGISTRY_PARTS} - 1")
-  foreach(part RANGE ${last_part})
-    set(object_library ${target}_part${part})
-    add_library(${object_library} OBJECT ${PROJECT_SOURCE_DIR}/tests/instantiate_paradigms.cpp)
-    target_link_libraries(${object_library} PRIVATE acttok::acttok)
-    target_compile_definitions(${object_library} PRIVATE ACTTOK_EXTERN_TEMPLATES ACTTOK_REGISTRY_PART=${part}
-                                                         ACTTOK_REGISTRY_PARTS=${ACTTOK_REGISTRY_PARTS})
-    target_compile_options(${object_library} PRIVATE ${ARGN})
-    acttok_project_target(${object_library})
-    list(APPEND objects $<TARGET_OBJECTS:${object_library}>)
-  endforeach()
-  add_library(${target} STATIC ${objects})
-  set_target_properties(${target} PROPERTIES LINKER_LANGUAGE CXX)
-  target_link_libraries(${target} PUBLIC acttok::acttok)
-  target_compile_definitions(${target} PUBLIC ACTTOK_EXTERN_TEMPLATES)
-endfunction()
-acttok_registry_instance(acttok_test_registry_instance)
-
 add_library(acttok_test_main OBJECT main.cpp)
-target_link_libraries(acttok_test_main PUBLIC acttok::acttok acttok_test_registry_instance doctest::doctest)
+target_link_libraries(acttok_test_main PUBLIC acttok::acttok acttok_registry_instance doctest::doctest)
 acttok_project_target(acttok_test_main)
 
 # One test executable per area directory (tests/<area>/*_test.cpp), so a broken area does not block the others.

@@ -535,13 +535,11 @@ policy::any_tokenizer<V> policy::any_tokenizer<V>::from_json(const json& file) {
                               "kinds match none)");
 }
 
-}  // namespace acttok
-
-namespace acttok {
 /// Stands for the built-in paradigm P's tokenizer class in the parts of the explicit-instantiation mode that do not
 /// compile it: an explicit instantiation of it compiles nothing.
 template <Normalizer N, Chunker K, Transform T, Quantizer Q, Codec C, class P, int Part>
 class tokenizer<N, K, T, Q, C, detail::outside_part<P, Part>> {};
+
 }  // namespace acttok
 
 // The opt-in explicit-instantiation mode (acttok/extern_templates.hpp): with ACTTOK_EXTERN_TEMPLATES, the built-in

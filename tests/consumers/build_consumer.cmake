@@ -4,7 +4,9 @@
 # and their tokenizers' fit without defining them; part 0 defines the registry and FAST's fit (FAST is first in the
 # list), each part some paradigm's entry.
 file(REMOVE_RECURSE ${BINARY})
-set(args -S ${SOURCE} -B ${BINARY} -DCMAKE_BUILD_TYPE=Release)
+# Debug: these projects check how acttok is found, built and linked, not its speed, and -O0 compiles fastest (the
+# explicit-instantiation check is also strictest there: nothing is inlined away, every member must link).
+set(args -S ${SOURCE} -B ${BINARY} -DCMAKE_BUILD_TYPE=Debug)
 if(DEFINED ACTTOK_DIR)
   list(APPEND args -DACTTOK_DIR=${ACTTOK_DIR})
 endif()

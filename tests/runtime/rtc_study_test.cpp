@@ -6,6 +6,10 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cstddef>
+#include <iterator>
+
 TEST_CASE("real-time chunking: projection splices have lower A-VI and A-AI than naive splices on the shared data" *
           acttok::test::needs_shared_data) {
   for (const char* name : acttok::test::shared_dataset_names) {
@@ -14,10 +18,12 @@ TEST_CASE("real-time chunking: projection splices have lower A-VI and A-AI than 
       acttok::test::skip_missing_dataset(name);
       continue;
     }
-    const auto data = acttok::read_csv(*file);
-    acttok::study::rtc_study_options opt;
-    opt.max_episodes = 12;  // the study program runs every episode (docs/runtime.md)
-    for (const auto& r : acttok::study::rtc_study(data.episodes, opt)) {
+    // The tokenizers are fitted on, and replay, the first 12 episodes (the study program uses every episode,
+    // docs/runtime.md): fitting on all of pusht's or unitree's would take minutes under the sanitizers.
+    const auto episodes = acttok::read_csv(*file).episodes;
+    const acttok::dataset<double> first(episodes.begin(),
+                                        episodes.begin() + std::min<std::ptrdiff_t>(12, std::ssize(episodes)));
+    for (const auto& r : acttok::study::rtc_study(first)) {
       CAPTURE(name);
       CAPTURE(r.paradigm);
       CAPTURE(r.delay);

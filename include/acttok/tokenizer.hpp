@@ -76,6 +76,10 @@ class tokenizer {
                 "C::symbol_type). Pair continuous codecs (residual_vq, passthrough) with a continuous quantizer "
                 "(identity_quantizer, standardize) and discrete codecs (bpe, hf_bpe, direct) with a discrete one "
                 "(scale_round, uniform_bins).");
+  // Named through a parameter, so the member bodies' Eigen and JSON templates are compiled where they are used.
+  using matrix_d = lazy_t<N, acttok::matrix_d>;
+  using matrix_f = lazy_t<N, acttok::matrix_f>;
+  using json = lazy_t<N, acttok::json>;
 
  public:
   using normalizer_type = N;

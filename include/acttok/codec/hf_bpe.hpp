@@ -76,6 +76,8 @@ namespace policy {
 /// @see docs/hf-compatibility.md (encode, decode, fit() and the reference's quirks)
 template <class V = void>
 class hf_bpe {
+  using json = lazy_t<V, acttok::json>;  // member bodies that build or read JSON are compiled where they are used
+
  public:
   using symbol_type = symbol;
   using code_type = token_id;
@@ -319,7 +321,7 @@ class hf_bpe {
       if (vocab_j[i].is_null()) continue;
       if (!vocab_j[i].is_string())
         detail::raise<format_error>(where, ": vocab[", i, "] is ", vocab_j[i].type_name(), ", expected a string");
-      by_id[i] = vocab_j[i].get<std::string>();
+      by_id[i] = vocab_j[i].template get<std::string>();
       vocab.emplace_back(by_id[i], token_id(i));
     }
     std::vector<std::pair<std::string, std::string>> merges;
@@ -327,7 +329,7 @@ class hf_bpe {
       const json& m = merges_j[i];
       if (!m.is_array() || m.size() != 2 || !m[0].is_number_integer() || !m[1].is_number_integer())
         detail::raise<format_error>(where, ": merges[", i, "] must be a pair of ids");
-      const auto l = m[0].get<std::int64_t>(), r = m[1].get<std::int64_t>();
+      const auto l = m[0].template get<std::int64_t>(), r = m[1].template get<std::int64_t>();
       for (const auto v : {l, r})
         if (v < 0 || std::size_t(v) >= by_id.size() || vocab_j[std::size_t(v)].is_null())
           detail::raise<format_error>(where, ": merges[", i, "] names id ", v, ", which is not in the vocab");

@@ -25,8 +25,10 @@ namespace acttok {
 
 namespace detail {
 
+namespace lazy {
 /// xoshiro256** seeded through splitmix64. Our own generator because the std distributions differ between
 /// standard libraries, and fit must give the same codebooks everywhere for the same seed.
+template <class = void>
 class vq_rng {
  public:
   explicit vq_rng(std::uint64_t seed) noexcept {
@@ -58,6 +60,8 @@ class vq_rng {
   static std::uint64_t rotl(std::uint64_t x, int k) noexcept { return (x << k) | (x >> (64 - k)); }
   std::uint64_t state_[4]{};
 };
+}  // namespace lazy
+using vq_rng = lazy::vq_rng<>;
 
 /// For each row of `x` (N×dim), the index of the nearest row of `codebook` (K×dim) in Euclidean distance, ties to
 /// the lowest index: ‖c‖² − 2x·c (‖x‖² is the same for every code), one matrix-vector product per row, so a row's

@@ -112,11 +112,13 @@ template <class = void>
   return r.ec == std::errc{} && r.ptr == s.data() + s.size() && value >= 0;
 }
 
+namespace lazy {
 /// Reads a text file line by line through a reusable block buffer, so a large file is never held in memory whole
 /// (on machines where page faults are expensive, touching an extra copy of an 18 MB file costs more than parsing).
 /// Lines are returned without their LF and without a CR before it; a view is valid until the next call. A file
 /// larger than lim.file_bytes, or a line longer than lim.line_bytes (a device such as /dev/zero has no line breaks
 /// and no size), is a format_error before it is held in memory.
+template <class = void>
 class csv_line_reader {
  public:
   csv_line_reader(const std::filesystem::path& file, std::string_view where, const limits& lim = {})
@@ -226,6 +228,8 @@ class csv_line_reader {
   std::size_t lines_ = 0;
   bool eof_ = false;
 };
+}  // namespace lazy
+using csv_line_reader = lazy::csv_line_reader<>;
 
 /// Parses the data rows of an episode CSV, one line each, into the episode and t indices and the D values, with the
 /// messages read_csv gives (the file, the line number, the field and its column, the text, what was expected).

@@ -49,7 +49,9 @@ template <class = void>
   return v;
 }
 
+namespace lazy {
 /// Parser for the Python dict literal in a .npy header: {'descr': '<f8', 'fortran_order': False, 'shape': (3, 4), }.
+template <class = void>
 class npy_header_parser {
  public:
   npy_header_parser(std::string_view text, std::string_view where, const std::string& what)
@@ -153,6 +155,8 @@ class npy_header_parser {
   const std::string& what_;
   std::size_t i_ = 0;
 };
+}  // namespace lazy
+using npy_header_parser = lazy::npy_header_parser<>;
 
 /// Reads one element of type T stored at `p`, byte-swapping when the file's byte order is not the host's.
 template <class T>

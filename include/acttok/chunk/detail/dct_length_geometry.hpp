@@ -33,8 +33,10 @@ template <class = void>
   return cache.get(h);
 }
 
+namespace lazy {
 /// What the counters need of one window length, whatever the episode: dct2's cached basis, the Laplacian's
 /// eigenvalues and the basis folded for count_batch. Cached per h like the basis (thread-safe, built once).
+template <class = void>
 struct dct_length_geometry {
   const double* basis = nullptr;  // dct2's cached h×h basis, row-major, row k = frequency k
   const double* mu = nullptr;     // μ_k (laplacian_eigenvalues)
@@ -82,5 +84,7 @@ struct dct_length_geometry {
     return cache.get(h);
   }
 };
+}  // namespace lazy
+using dct_length_geometry = lazy::dct_length_geometry<>;
 
 }  // namespace acttok::detail

@@ -225,7 +225,7 @@ class dct_window_counter {
   // What depends on the window length for this episode's max|x| (scalars; the geometry is shared).
   struct length_info {
     std::uint64_t epoch = 0;  // the reset it was built for
-    const dct_length_geometry* geometry = nullptr;
+    const detail::dct_length_geometry* geometry = nullptr;
     double err = 0;        // bound on |computed − exact| for any coefficient of a window of this length
     double term = 0;       // rounding of one window energy's difference terms
     double decide_hi = 0;  // |γX̃| above: the measure's symbol is non-zero
@@ -240,7 +240,7 @@ class dct_window_counter {
     length_info& g = lengths_[static_cast<std::size_t>(h)];
     if (g.epoch == epoch_) return g;
     const double u = unit_roundoff;
-    g.geometry = &dct_length_geometry::of(h);
+    g.geometry = &detail::dct_length_geometry::of(h);
     g.err = g.geometry->err_unit * max_abs_;
     g.term = g.geometry->term_unit * max_abs_ * max_abs_;
     const double tau = std::max(0.0, half_step_ - g.err);
@@ -301,7 +301,7 @@ class dct_window_counter {
   // The body of upper_bound (compiled once per instruction set: its dimension loops are plain loops the compiler
   // vectorizes at that width).
   ACTTOK_ALWAYS_INLINE index upper_bound_impl(const length_info& g, index t, index h, index limit) {
-    const dct_length_geometry& geo = *g.geometry;
+    const detail::dct_length_geometry& geo = *g.geometry;
     const index d = d_;
     // 1/h rounded: one more relative rounding in (Σx)²/h, inside its (1 − 4u) (a vector division per dimension is
     // the slowest step here).
@@ -375,7 +375,7 @@ class dct_window_counter {
     index* const active = active_.data();
     const double* const x = padded_.data();
     const double term = g.term;
-    const dct_length_geometry& geo = *g.geometry;
+    const detail::dct_length_geometry& geo = *g.geometry;
     const double grow = 1.0 + 4.0 * unit_roundoff;
     // About the rows per dimension a window at the target has non-zero.
     const auto rows_at_target = static_cast<index>(std::ceil(target / static_cast<double>(2 * d)));

@@ -39,7 +39,7 @@ class bpe_model {
       : alphabet_size_(alphabet_size), merges_(std::move(merges)) {
     if (alphabet_size_ < 1)
       raise<format_error>("bpe_model: alphabet_size is ", alphabet_size_, "; expected at least 1");
-    vocab_ = bpe_vocab(alphabet_size_);
+    vocab_ = detail::bpe_vocab(alphabet_size_);
     ranks_.reserve(merges_.size());
     for (std::size_t i = 0; i < merges_.size(); ++i) {
       const bpe_merge m = merges_[i];
@@ -276,8 +276,8 @@ class bpe_model {
     // loads above the list stores by itself, and the lookups are the longest latency here.
     const auto merge_at = [&](std::uint32_t pos, const bpe_merge& m) ACTTOK_INLINE_LAMBDA {
       const std::uint32_t right = next[pos], after = next[right], before = prev[pos];
-      const std::uint32_t rank_after = after != none ? rank_of(m.result, sym[after]) : bpe_pair_table::npos;
-      const std::uint32_t rank_before = before != none ? rank_of(sym[before], m.result) : bpe_pair_table::npos;
+      const std::uint32_t rank_after = after != none ? rank_of(m.result, sym[after]) : detail::bpe_pair_table::npos;
+      const std::uint32_t rank_before = before != none ? rank_of(sym[before], m.result) : detail::bpe_pair_table::npos;
       unlink(pos);
       unlink(right);
       level[right] = sink + 1;
@@ -342,7 +342,7 @@ class bpe_model {
   /// Two or three base ids (any merge list): the lowest-ranked pair first (the left one on a tie: both are then
   /// the same pair), then the pair it leaves, as the heap would pop them.
   void encode_short(std::span<const token_id> base, std::vector<token_id>& out) const {
-    constexpr std::uint32_t npos = bpe_pair_table::npos;
+    constexpr std::uint32_t npos = detail::bpe_pair_table::npos;
     const auto result = [&](std::uint32_t r) { return merges_[r].result; };
     if (base.size() == 2) {
       const std::uint32_t r = base_rank(base[0], base[1]);
@@ -428,7 +428,7 @@ class bpe_model {
                                                  token_id r) noexcept {
     const std::uint32_t key = (static_cast<std::uint32_t>(l) << 16) | static_cast<std::uint32_t>(r);
     const std::uint64_t a = table[packed_slot(key, 0, shift, seed)], b = table[packed_slot(key, 1, shift, seed)];
-    std::uint32_t out = bpe_pair_table::npos;
+    std::uint32_t out = detail::bpe_pair_table::npos;
     out = static_cast<std::uint32_t>(a >> 32) == key ? static_cast<std::uint32_t>(a) : out;
     out = static_cast<std::uint32_t>(b >> 32) == key ? static_cast<std::uint32_t>(b) : out;
     return out;
@@ -477,7 +477,7 @@ class bpe_model {
   static_assert(base_none == bpe_scan_none, "encode_by_scan reads the dense table as its base ranks");
   static constexpr std::size_t max_base_ranks = std::size_t{1} << 17;
   [[nodiscard]] static std::uint32_t widen_base_rank(std::uint16_t r) noexcept {
-    return r == base_none ? bpe_pair_table::npos : std::uint32_t{r};
+    return r == base_none ? detail::bpe_pair_table::npos : std::uint32_t{r};
   }
   [[nodiscard]] std::uint32_t base_rank(token_id l, token_id r) const noexcept {
     if (base_ranks_.empty()) return rank(l, r);
@@ -519,8 +519,8 @@ class bpe_model {
 
   std::int32_t alphabet_size_ = 0;
   std::vector<bpe_merge> merges_;
-  bpe_vocab vocab_;
-  bpe_pair_table ranks_;  // pair -> rank of its last entry
+  detail::bpe_vocab vocab_;
+  detail::bpe_pair_table ranks_;  // pair -> rank of its last entry
   bool monotone_ = true;
   std::vector<std::uint64_t> packed_ranks_;  // empty when some id needs more than 16 bits
   std::vector<std::uint16_t> base_ranks_;    // empty when the alphabet or the merge list is too large

@@ -17,8 +17,10 @@ namespace acttok::detail {
   return (std::uint64_t{static_cast<std::uint32_t>(left)} << 32) | std::uint64_t{static_cast<std::uint32_t>(right)};
 }
 
+namespace lazy {
 /// Open-addressing hash map from a 64-bit pair key to a 32-bit value: linear probing, power-of-two capacity,
 /// Fibonacci hashing. Pair lookups dominate both training and encoding; std::unordered_map costs a node per entry.
+template <class = void>
 class bpe_pair_table {
  public:
   static constexpr std::uint32_t npos = std::numeric_limits<std::uint32_t>::max();
@@ -105,5 +107,7 @@ class bpe_pair_table {
   std::size_t mask_ = 0;
   int shift_ = 64;
 };
+}  // namespace lazy
+using bpe_pair_table = lazy::bpe_pair_table<>;
 
 }  // namespace acttok::detail

@@ -62,9 +62,11 @@ struct bpe_narrow_nodes {
   }
 };
 
+namespace lazy {
 /// Positions where a pair was formed. Up to two inline (most of the millions of pairs a long run creates occur
 /// once or twice, and a heap block each would cost more than the pair); longer lists in a malloc'd block whose
 /// first element is its capacity. Invariant: the list is inline exactly when size() <= 2.
+template <class = void>
 class bpe_pos_list {
  public:
   /// Free for the owner (the trainer keeps the pair's live adjacency count here: it fills what would be padding).
@@ -138,10 +140,14 @@ class bpe_pos_list {
     std::uint32_t* heap_;
   };
 };
+}  // namespace lazy
+using bpe_pos_list = lazy::bpe_pos_list<>;
 
+namespace lazy {
 /// The word sets of queue entries (HF `Merge::pos`): ascending word ids as LEB128 gaps, all in one arena, compacted
 /// when released sets are most of it. A set of one word (the usual case) is its handle alone, `single | w`, and
 /// takes no storage.
+template <class = void>
 class bpe_word_sets {
  public:
   static constexpr std::uint32_t single = 0x80000000U;
@@ -225,9 +231,13 @@ class bpe_word_sets {
   std::vector<std::uint32_t> free_;
   std::size_t live_bytes_ = 0;
 };
+}  // namespace lazy
+using bpe_word_sets = lazy::bpe_word_sets<>;
 
+namespace lazy {
 /// The trainer's priority queue of HF `Merge` entries: a binary max-heap in fixed chunks (it grows to millions of
 /// entries, most never popped; chunks never move, so growing costs no copy and no transient doubling).
+template <class = void>
 class bpe_merge_queue {
  public:
   struct entry {
@@ -301,5 +311,7 @@ class bpe_merge_queue {
   std::size_t size_ = 0;
   std::uint32_t seq_ = 0;
 };
+}  // namespace lazy
+using bpe_merge_queue = lazy::bpe_merge_queue<>;
 
 }  // namespace acttok::detail

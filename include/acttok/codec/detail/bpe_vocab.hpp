@@ -21,9 +21,11 @@ struct bpe_merge {
   friend bool operator==(const bpe_merge&, const bpe_merge&) = default;
 };
 
+namespace lazy {
 /// The vocabulary as expansions: token t stands for the base-id sequence expansion(t). Base ids [0, alphabet) expand
 /// to themselves. Finds the token whose expansion is expansion(l) ++ expansion(r), which is how HF's trainer decides
 /// that a merge re-creates an existing token (it looks the concatenated string up in `word_to_id`).
+template <class = void>
 class bpe_vocab {
  public:
   /// Upper bounds that keep a hostile merge list (each merge doubling a token) from exhausting memory.
@@ -133,5 +135,7 @@ class bpe_vocab {
   std::vector<token_id> table_;
   std::size_t merged_ = 0;
 };
+}  // namespace lazy
+using bpe_vocab = lazy::bpe_vocab<>;
 
 }  // namespace acttok::detail

@@ -41,15 +41,18 @@ struct id_map {
   }
 };
 
-/// Writes "mapping", "offset" and "vocab_size" into a codec's JSON.
-inline void write_id_mapping(json& j, id_mapping map, token_id offset, std::int64_t vocab_size) {
+/// Writes "mapping", "offset" and "vocab_size" into a codec's JSON. (A template whose json depends on Tag: its
+/// nlohmann conversions are compiled where it is used, not in every translation unit that includes it.)
+template <class Tag = void>
+inline void write_id_mapping(lazy_t<Tag, json>& j, id_mapping map, token_id offset, std::int64_t vocab_size) {
   j["mapping"] = map == id_mapping::from_end ? "from_end" : "offset";
   j["offset"] = offset;
   j["vocab_size"] = vocab_size;
 }
 
 /// Reads them back. @throws format_error naming `where` and the field
-inline void read_id_mapping(const json& j, std::string_view where, id_mapping& map, token_id& offset,
+template <class Tag = void>
+inline void read_id_mapping(const lazy_t<Tag, json>& j, std::string_view where, id_mapping& map, token_id& offset,
                             std::int64_t& vocab_size) {
   const auto name = get_field<std::string>(j, where, "mapping");
   if (name == "offset") map = id_mapping::offset;

@@ -16,9 +16,11 @@
 
 namespace acttok::detail {
 
+namespace lazy {
 /// The exact sum of doubles as a short list of non-overlapping partials (Shewchuk's expansion, the algorithm of
 /// Python's math.fsum), rounded once by value(). Adding and merging in any order give the same value(), so sums
 /// over parts of the data merge to the sum over all of it.
+template <class = void>
 class exact_sum {
  public:
   void add(double x) {
@@ -64,6 +66,8 @@ class exact_sum {
  private:
   std::vector<double> partials_;
 };
+}  // namespace lazy
+using exact_sum = lazy::exact_sum<>;
 
 /// The nearest code to one vector and its squared distance (clamped at 0), ties to the lowest index. Computed from
 /// an aligned copy of the row, so the result depends on the row's values only, not on where it sits in a matrix.
@@ -71,6 +75,8 @@ struct vq_nearest {
   index code = 0;
   double dist = 0.0;
 };
+namespace lazy {
+template <class = void>
 class vq_searcher {
  public:
   vq_searcher(const matrix_d& codebook, const Eigen::VectorXd& norms) : codebook_(codebook), norms_(norms) {}
@@ -96,6 +102,8 @@ class vq_searcher {
   const Eigen::VectorXd& norms_;
   Eigen::VectorXd v_, scores_;
 };
+}  // namespace lazy
+using vq_searcher = lazy::vq_searcher<>;
 
 /// The k-means++ initialisation reads at most this many training vectors per code: all of them when there are
 /// fewer, else a sample drawn by each vector's index (in_vq_init_sample), the same whatever the split.
@@ -112,9 +120,11 @@ inline bool in_vq_init_sample(std::uint64_t seed, std::uint64_t i, std::uint64_t
   return static_cast<double>(z >> 11) * 0x1.0p-53 * static_cast<double>(n) < static_cast<double>(cap);
 }
 
+namespace lazy {
 /// One Lloyd step's statistics over (a part of) the residuals, given the current codebook: per code the exact sum
 /// of its residuals and their count, the `codes` residuals farthest from their codes (for re-seeding empty codes),
 /// and how many residuals changed code since the previous codebook. Merging parts gives the whole's statistics.
+template <class = void>
 struct lloyd_stats {
   struct far_residual {
     double dist = 0.0;
@@ -122,7 +132,7 @@ struct lloyd_stats {
     std::vector<double> row;
   };
   index codes = 0, dim = 0;
-  std::vector<exact_sum> sums;  ///< codes × dim, row-major
+  std::vector<detail::exact_sum> sums;  ///< codes × dim, row-major
   std::vector<std::uint64_t> counts;
   std::vector<far_residual> farthest;  ///< a heap while adding; sorted_farthest() orders it
   std::uint64_t changed = 0;
@@ -168,6 +178,8 @@ struct lloyd_stats {
     std::push_heap(farthest.begin(), farthest.end(), farther);  // front: the least far kept
   }
 };
+}  // namespace lazy
+using lloyd_stats = lazy::lloyd_stats<>;
 
 /// The Lloyd update: each code becomes the mean of its residuals (the exact sum rounded once, divided by the
 /// count); an empty code takes the farthest residual not yet taken, unless that one already sits on its code.

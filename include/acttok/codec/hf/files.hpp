@@ -68,10 +68,10 @@ template <class = void>
 }
 
 // A field that must be absent, null, or equal to `expected` (a setting acttok does not emulate otherwise).
-template <class = void>
-inline void require_value(const json& object, std::string_view where, std::string_view name, const json& expected,
-                          std::string_view why) {
-  const json* f = field(object, name);
+template <class Tag = void>
+inline void require_value(const lazy_t<Tag, json>& object, std::string_view where, std::string_view name,
+                          const lazy_t<Tag, json>& expected, std::string_view why) {
+  const auto* f = field(object, name);
   if (f != nullptr && *f != expected)
     acttok::detail::raise<format_error>(where, ".", name, " is ", f->dump(), ", but only ", expected.dump(),
                                         " (or null) is supported: ", why);
@@ -213,9 +213,9 @@ template <class = void>
 
 /// tokenizer.json text as tokenizers 0.23 saves a ByteLevelBPETokenizer (fields in its order, merges as pairs,
 /// vocab in id order, pretty-printed), loadable by the engine and by transformers' PreTrainedTokenizerFast.
-template <class = void>
+template <class Tag = void>
 [[nodiscard]] inline std::string tokenizer_json_text(const hf_bpe& codec) {
-  using detail::ordered_json;
+  using ordered_json = lazy_t<Tag, detail::ordered_json>;  // its class is compiled where this is used
   ordered_json vocab = ordered_json::object();
   for (token_id id = 0; id < codec.vocab_size(); ++id)
     if (codec.has_token(id)) vocab[codec.token(id)] = id;
@@ -300,15 +300,16 @@ template <class = void>
 
 /// processor_config.json text as the reference's save_pretrained writes it (auto_map names the reference's
 /// processing_action_tokenizer.py, which must sit beside it for `AutoProcessor.from_pretrained`).
-template <class = void>
+template <class Tag = void>
 [[nodiscard]] inline std::string processor_config_text(const hf_fast_config& c) {
-  detail::ordered_json j;
-  j["action_dim"] = c.action_dim ? detail::ordered_json(*c.action_dim) : detail::ordered_json(nullptr);
+  using ordered_json = lazy_t<Tag, detail::ordered_json>;
+  ordered_json j;
+  j["action_dim"] = c.action_dim ? ordered_json(*c.action_dim) : ordered_json(nullptr);
   j["auto_map"] = {{"AutoProcessor", "processing_action_tokenizer.UniversalActionProcessor"}};
   j["min_token"] = c.min_token;
   j["processor_class"] = "UniversalActionProcessor";
   j["scale"] = c.scale;  // shortest round-trip form: reads back bit-exactly
-  j["time_horizon"] = c.time_horizon ? detail::ordered_json(*c.time_horizon) : detail::ordered_json(nullptr);
+  j["time_horizon"] = c.time_horizon ? ordered_json(*c.time_horizon) : ordered_json(nullptr);
   j["vocab_size"] = c.vocab_size;
   return j.dump(2) + "\n";
 }
@@ -338,10 +339,11 @@ template <class = void>
 
 /// tokenizer_config.json as PreTrainedTokenizerFast.save_pretrained writes it for fit() (model_max_length left at
 /// its default).
-template <class = void>
+template <class Tag = void>
 [[nodiscard]] inline std::string tokenizer_config_text(bool clean_up = false) {
-  detail::ordered_json j;
-  j["added_tokens_decoder"] = detail::ordered_json::object();
+  using ordered_json = lazy_t<Tag, detail::ordered_json>;
+  ordered_json j;
+  j["added_tokens_decoder"] = ordered_json::object();
   j["clean_up_tokenization_spaces"] = clean_up;
   j["tokenizer_class"] = "PreTrainedTokenizerFast";
   return j.dump(2) + "\n";

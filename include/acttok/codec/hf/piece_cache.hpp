@@ -19,8 +19,10 @@
 
 namespace acttok::hf {
 
+namespace lazy {
 /// Names one state of a codec whose pieces a piece_cache holds: a fresh value for every state change (`renew`), and
 /// for a moved-from codec, whose state is gone. Copies share the value, since they encode alike.
+template <class = void>
 class piece_cache_owner {
  public:
   piece_cache_owner() = default;
@@ -46,6 +48,8 @@ class piece_cache_owner {
   }
   std::uint64_t value_ = next();
 };
+}  // namespace lazy
+using piece_cache_owner = lazy::piece_cache_owner<>;
 
 /// The token ids of pre-tokenized pieces (their UTF-8 bytes), as the engine's BPE keeps them (models/bpe: a cache of
 /// 10,000 words that stops growing when full): robot action strings repeat their pieces, and a hit skips the merges.

@@ -9,6 +9,13 @@
 #include <cmath>
 #include <random>
 
+// The splice policies the library ships satisfy the interface chunk_executor takes (checked here rather than in
+// the header, so including it does not compile them).
+static_assert(acttok::SplicePolicy<acttok::replace_splice>);
+static_assert(acttok::SplicePolicy<acttok::blend_splice>);
+static_assert(acttok::SplicePolicy<acttok::projection_splice>);
+static_assert(acttok::SplicePolicy<acttok::temporal_ensemble_splice>);
+
 namespace {
 
 using idx = acttok::index;

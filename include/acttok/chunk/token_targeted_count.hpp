@@ -202,8 +202,8 @@ class token_length_search {
 };
 
 /// The window at every start of one episode (token_length_search).
-template <class = void>
-[[nodiscard]] std::vector<window> token_targeted_windows(const Eigen::Ref<const matrix_d>& episode,
+template <class Tag = void>
+[[nodiscard]] std::vector<window> token_targeted_windows(const Eigen::Ref<const lazy_t<Tag, matrix_d>>& episode,
                                                          const std::vector<index>& starts, double target,
                                                          index max_length, index first_guess, const dct2& transform,
                                                          double scale, const bpe& model) {
@@ -217,10 +217,10 @@ template <class = void>
 
 /// The consecutive tiles of one episode, as a runtime cuts it: from t = 0, the tile at t has the length
 /// token_length_search finds there, and the next tile starts where it ends.
-template <class = void>
-[[nodiscard]] std::vector<window> token_targeted_tiles(const Eigen::Ref<const matrix_d>& episode, double target,
-                                                       index max_length, index first_guess, const dct2& transform,
-                                                       double scale, const bpe& model) {
+template <class Tag = void>
+[[nodiscard]] std::vector<window> token_targeted_tiles(const Eigen::Ref<const lazy_t<Tag, matrix_d>>& episode,
+                                                       double target, index max_length, index first_guess,
+                                                       const dct2& transform, double scale, const bpe& model) {
   thread_local token_length_search<> search;
   const index n = episode.rows();
   search.reset(episode, n - 1 + max_length, target, max_length, first_guess, transform, scale, model);

@@ -119,12 +119,12 @@ template <Real S>
 /// Argmax decoding: for each position (row of `logits`, P×B over B bins), the column with the largest logit
 /// (ties to the lowest column). Map columns back with the alphabet (symbol = lo + column) or the codec's ids.
 /// @throws invalid_input  if `logits` has no column or a non-finite logit
-template <class = void>
-[[nodiscard]] inline std::vector<index> logit_argmax(const Eigen::Ref<const matrix_f>& logits) {
+template <class Tag = void>
+[[nodiscard]] inline std::vector<index> logit_argmax(const Eigen::Ref<const lazy_t<Tag, matrix_f>>& logits) {
   return detail::logit_argmax_impl<float>(logits);
 }
-template <class = void>
-[[nodiscard]] inline std::vector<index> logit_argmax(const Eigen::Ref<const matrix_d>& logits) {
+template <class Tag = void>
+[[nodiscard]] inline std::vector<index> logit_argmax(const Eigen::Ref<const lazy_t<Tag, matrix_d>>& logits) {
   return detail::logit_argmax_impl<double>(logits);
 }
 
@@ -135,13 +135,13 @@ template <class = void>
 /// @throws invalid_input  if the column count differs from `values.size()`, a logit or value is not finite, or
 ///                        the temperature is not a finite positive number
 /// @see the continuous action heads paper, §3.2.3 (Logit-Weighted Expectation head)
-template <class = void>
-[[nodiscard]] inline std::vector<double> logit_expectation(const Eigen::Ref<const matrix_f>& logits,
+template <class Tag = void>
+[[nodiscard]] inline std::vector<double> logit_expectation(const Eigen::Ref<const lazy_t<Tag, matrix_f>>& logits,
                                                            std::span<const double> values, double temperature = 1.0) {
   return detail::logit_expectation_impl<float>(logits, values, temperature);
 }
-template <class = void>
-[[nodiscard]] inline std::vector<double> logit_expectation(const Eigen::Ref<const matrix_d>& logits,
+template <class Tag = void>
+[[nodiscard]] inline std::vector<double> logit_expectation(const Eigen::Ref<const lazy_t<Tag, matrix_d>>& logits,
                                                            std::span<const double> values, double temperature = 1.0) {
   return detail::logit_expectation_impl<double>(logits, values, temperature);
 }

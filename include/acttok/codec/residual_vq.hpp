@@ -67,9 +67,9 @@ using vq_rng = lazy::vq_rng<>;
 /// the lowest index: ‖c‖² − 2x·c (‖x‖² is the same for every code), one matrix-vector product per row, so a row's
 /// result does not depend on the other rows (a split fit over parts finds the same codes). `norms` holds ‖c_k‖². If
 /// `dist` is given it receives the squared distance ‖x − c‖² (clamped at 0).
-template <class = void>
-inline void nearest_codes(const Eigen::Ref<const matrix_d>& x, const matrix_d& codebook, const Eigen::VectorXd& norms,
-                          std::vector<index>& out, std::vector<double>* dist = nullptr) {
+template <class Tag = void>
+inline void nearest_codes(const Eigen::Ref<const lazy_t<Tag, matrix_d>>& x, const lazy_t<Tag, matrix_d>& codebook,
+                          const Eigen::VectorXd& norms, std::vector<index>& out, std::vector<double>* dist = nullptr) {
   const index n = x.rows();
   out.resize(static_cast<std::size_t>(n));
   if (dist != nullptr) dist->resize(static_cast<std::size_t>(n));

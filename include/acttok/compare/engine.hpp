@@ -82,14 +82,14 @@ struct comparison_context {
 
 /// The comparison's settings as options (each paradigm takes those it has), with the options of `setting` (a
 /// point of a sweep) in their place. A swept horizon gets its own automatic stride unless a stride was given.
-template <class = void>
-[[nodiscard]] json comparison_options(const comparison_settings& s, index stride, const comparison_context& ctx,
-                                             const json& setting) {
-  json o = {{"horizon", s.horizon}, {"stride", stride}, {"vocab_size", s.vocab_size}, {"scale", s.scale}};
+template <class Tag = void>
+[[nodiscard]] lazy_t<Tag, json> comparison_options(const comparison_settings& s, index stride,
+                                                   const comparison_context& ctx, const lazy_t<Tag, json>& setting) {
+  lazy_t<Tag, json> o = {{"horizon", s.horizon}, {"stride", stride}, {"vocab_size", s.vocab_size}, {"scale", s.scale}};
   if (s.saturate) o["symbols"] = "saturate";
   for (auto it = setting.begin(); it != setting.end(); ++it) o[it.key()] = it.value();
   if (ctx.automatic_stride && !setting.contains("stride") && o["horizon"].is_number_integer())
-    o["stride"] = automatic_stride(ctx.train_steps, std::max<index>(1, o["horizon"].get<index>()));
+    o["stride"] = automatic_stride(ctx.train_steps, std::max<index>(1, o["horizon"].template get<index>()));
   return o;
 }
 

@@ -100,12 +100,13 @@ template <class = void>
 }
 
 /// The comparison's dataset, settings, originals and one object per paradigm (means, spreads, errors, throughput).
-template <class = void>
+template <class Tag = void>
 [[nodiscard]] json to_json(const comparison& c) {
+  using json_value = lazy_t<Tag, json>;  // the literal objects below are compiled where this is used
   using detail::finite_or_null;
   const dataset_report& d = c.dataset;
   const comparison_settings& s = c.settings;
-  json j;
+  json_value j;
   j["dataset"] = {{"name", d.name},   {"source", d.source}, {"episodes", d.episodes},
                   {"steps", d.steps}, {"dims", d.dims},     {"columns", d.columns}};
   j["settings"] = {{"horizon", d.horizon},
@@ -120,20 +121,20 @@ template <class = void>
                    {"scale", s.scale},
                    {"fit_threads", s.threads},
                    {"timing_threads", s.timing_threads},
-                   {"token_budget", s.token_budget ? json(*s.token_budget) : json(nullptr)},
-                   {"rate_hz", s.rate_hz ? json(*s.rate_hz) : json(nullptr)},
+                   {"token_budget", s.token_budget ? json_value(*s.token_budget) : json_value(nullptr)},
+                   {"rate_hz", s.rate_hz ? json_value(*s.rate_hz) : json_value(nullptr)},
                    {"tradeoff", {{"tokens", s.rate_hz ? "tokens per second of motion" : "tokens per step"},
                                  {"error", "recon_mae"},
                                  {"pareto", "minimal in both: no other point has fewer tokens and no larger error, "
                                             "or less error and no more tokens"}}}};
   if (!c.sweep.empty()) {
-    json axes = json::array();
+    json_value axes = json_value::array();
     for (const auto& a : c.sweep) axes.push_back({{"option", a.option}, {"values", a.values}});
     j["sweep"] = std::move(axes);
   }
   j["originals"] = {{"a_vi", finite_or_null(d.a_vi)}, {"a_ai", finite_or_null(d.a_ai)},
                     {"episodes", d.smoothness_episodes}};
-  json list = json::array();
+  json_value list = json_value::array();
   const std::vector<bool> front = tradeoff_front(c);
   for (std::size_t k = 0; k < c.paradigms.size(); ++k) {
     const paradigm_report& r = c.paradigms[k];
@@ -143,23 +144,25 @@ template <class = void>
       if (std::isfinite(r.tokens[i])) values += r.chunk_lengths[i] * static_cast<double>(d.dims);
     double tokens_total = 0;
     for (const double t : ok) tokens_total += t;
-    json p = {
+    json_value p = {
         {"name", r.name},
         {"code", r.discrete ? "tokens" : "reals"},
         {"vocab_size", r.vocab_size},
         {"tokens_per_chunk_mean", finite_or_null(detail::mean_of(ok))},
         {"tokens_per_chunk_std", finite_or_null(detail::std_of(ok))},
-        {"tokens_per_chunk_min", ok.empty() ? json(nullptr) : json(*std::min_element(ok.begin(), ok.end()))},
-        {"tokens_per_chunk_max", ok.empty() ? json(nullptr) : json(*std::max_element(ok.begin(), ok.end()))},
+        {"tokens_per_chunk_min",
+         ok.empty() ? json_value(nullptr) : json_value(*std::min_element(ok.begin(), ok.end()))},
+        {"tokens_per_chunk_max",
+         ok.empty() ? json_value(nullptr) : json_value(*std::max_element(ok.begin(), ok.end()))},
         {"tokens_per_chunk_p50", finite_or_null(detail::percentile_of(ok, 50))},
         {"tokens_per_chunk_p90", finite_or_null(detail::percentile_of(ok, 90))},
         {"tokens_per_chunk_p99", finite_or_null(detail::percentile_of(ok, 99))},
         {"tokens_per_step", finite_or_null(detail::tokens_per_step(r))},
-        {"tokens_per_second", s.rate_hz ? finite_or_null(tradeoff_tokens(c, r)) : json(nullptr)},
+        {"tokens_per_second", s.rate_hz ? finite_or_null(tradeoff_tokens(c, r)) : json_value(nullptr)},
         {"pareto", front[k]},
         {"chunk_length_mean", finite_or_null(detail::mean_of(r.chunk_lengths))},
         {"chunk_length_std", finite_or_null(detail::std_of(r.chunk_lengths))},
-        {"compression_ratio", tokens_total > 0 ? finite_or_null(values / tokens_total) : json(nullptr)},
+        {"compression_ratio", tokens_total > 0 ? finite_or_null(values / tokens_total) : json_value(nullptr)},
         {"recon_mae", finite_or_null(r.error.mae)},
         {"recon_rmse", finite_or_null(r.error.rmse)},
         {"recon_max", finite_or_null(r.error.max_abs)},
@@ -185,7 +188,8 @@ template <class = void>
     if (s.token_budget) {
       const std::size_t over = detail::over_budget(r, *s.token_budget);
       p["chunks_over_token_budget"] = over;
-      p["share_over_token_budget"] = ok.empty() ? json(nullptr) : json(static_cast<double>(over) / static_cast<double>(ok.size()));
+      p["share_over_token_budget"] =
+          ok.empty() ? json_value(nullptr) : json_value(static_cast<double>(over) / static_cast<double>(ok.size()));
     }
     if (!r.first_failure.empty()) p["first_failure"] = r.first_failure;
     list.push_back(std::move(p));

@@ -26,16 +26,15 @@ namespace acttok::split_fit {
 /// sequences (bpe's fit_counts).
 template <class Tok>
 concept splittable = std::same_as<typename Tok::normalizer_type, quantile_normalizer> &&
-                     requires(const typename Tok::chunker_type k, typename Tok::quantizer_type q) {
-                       { k.windows(index{}) } -> std::same_as<std::vector<window>>;
-                       q.merge_fit(q);
-                     } ||
-                     std::same_as<typename Tok::normalizer_type, quantile_normalizer> &&
-                     requires(typename Tok::chunker_type k, typename Tok::quantizer_type q) {
-                       typename Tok::chunker_type::calibration;
-                       k.assign_calibration(typename Tok::chunker_type::calibration{});
-                       q.merge_fit(q);
-                     };
+                     (requires(const typename Tok::chunker_type k, typename Tok::quantizer_type q) {
+                        { k.windows(index{}) } -> std::same_as<std::vector<window>>;
+                        q.merge_fit(q);
+                      } ||
+                      requires(typename Tok::chunker_type k, typename Tok::quantizer_type q) {
+                        typename Tok::chunker_type::calibration;
+                        k.assign_calibration(typename Tok::chunker_type::calibration{});
+                        q.merge_fit(q);
+                      });
 
 /// Whether the tokenizer's chunker calibrates on the data (then pass 2b runs).
 template <class Tok>
@@ -299,29 +298,31 @@ Tok finish(const Tok& blueprint, const quantile_normalizer& n, const typename To
 
 // ---- JSON forms, for shipping statistics between processes (doubles round-trip exactly) ----------------------
 
-template <class = void>
-inline json to_json(const step_count& s) { return {{"dims", s.dims}, {"steps", s.steps}}; }
-template <class = void>
-inline step_count step_count_from_json(const json& j) {
+template <class Tag = void>
+inline lazy_t<Tag, json> to_json(const step_count& s) { return {{"dims", s.dims}, {"steps", s.steps}}; }
+template <class Tag = void>
+inline step_count step_count_from_json(const lazy_t<Tag, json>& j) {
   return {detail::get_field<index>(j, "split_fit::step_count", "dims"),
           detail::get_field<std::uint64_t>(j, "split_fit::step_count", "steps")};
 }
-template <class = void>
-inline json to_json(const chunk_calibration& c) { return {{"complexity", c.complexity}, {"chunks", c.chunks}}; }
-template <class = void>
-inline chunk_calibration chunk_calibration_from_json(const json& j) {
+template <class Tag = void>
+inline lazy_t<Tag, json> to_json(const chunk_calibration& c) {
+  return {{"complexity", c.complexity}, {"chunks", c.chunks}};
+}
+template <class Tag = void>
+inline chunk_calibration chunk_calibration_from_json(const lazy_t<Tag, json>& j) {
   return {detail::get_field<std::int64_t>(j, "split_fit::chunk_calibration", "complexity"),
           detail::get_field<std::int64_t>(j, "split_fit::chunk_calibration", "chunks")};
 }
-template <class = void>
-inline json to_json(const quantile_tails& t) {
+template <class Tag = void>
+inline lazy_t<Tag, json> to_json(const quantile_tails& t) {
   auto side = [](const quantile_tails::side& s) {
     return json{{"from_top", s.from_top}, {"keep", s.keep}, {"values", s.values}};
   };
   return {{"steps", t.steps}, {"lower", side(t.lower)}, {"upper", side(t.upper)}};
 }
-template <class = void>
-inline quantile_tails quantile_tails_from_json(const json& j) {
+template <class Tag = void>
+inline quantile_tails quantile_tails_from_json(const lazy_t<Tag, json>& j) {
   constexpr std::string_view where = "split_fit::quantile_tails";
   auto side = [&](const json& s) {
     return quantile_tails::side{detail::get_field<bool>(s, where, "from_top"),
@@ -332,18 +333,18 @@ inline quantile_tails quantile_tails_from_json(const json& j) {
           side(detail::get_field<json>(j, where, "lower")),
           side(detail::get_field<json>(j, where, "upper"))};
 }
-template <class = void>
-inline json to_json(const sequence_counts& c) {
+template <class Tag = void>
+inline lazy_t<Tag, json> to_json(const sequence_counts& c) {
   json out = json::array();
   for (const auto& [seq, k] : c) out.push_back(json::array({seq, k}));
   return out;
 }
-template <class = void>
-inline sequence_counts sequence_counts_from_json(const json& j) {
+template <class Tag = void>
+inline sequence_counts sequence_counts_from_json(const lazy_t<Tag, json>& j) {
   if (!j.is_array())
     detail::raise<format_error>("split_fit::sequence_counts: ", j.type_name(), ", expected an array");
   sequence_counts out;
-  for (const auto& e : j) out[e.at(0).get<std::vector<symbol>>()] += e.at(1).get<std::uint64_t>();
+  for (const auto& e : j) out[e.at(0).template get<std::vector<symbol>>()] += e.at(1).template get<std::uint64_t>();
   return out;
 }
 

@@ -56,8 +56,9 @@ inline std::vector<std::uint64_t> vq_chunk_counts(const vq& blueprint, const dat
 
 /// The part's training vectors, one flattened chunk per row, in episode then window order (what vq::fit gives
 /// residual_vq::fit).
-template <class = void>
-inline matrix_d vq_vectors(const vq& blueprint, const quantile_normalizer& n, const dataset<double>& part) {
+template <class Tag = void>
+inline lazy_t<Tag, matrix_d> vq_vectors(const vq& blueprint, const quantile_normalizer& n,
+                                        const dataset<double>& part) {
   std::vector<std::vector<double>> rows;
   for (const auto& ep : part) {
     const matrix_d normalized = n.normalize(ep);
@@ -216,12 +217,12 @@ using vq_fitter = lazy::vq_fitter<>;
 // ---- JSON forms, for shipping passes and statistics between processes (doubles round-trip exactly) -------------
 
 namespace parts {
-template <class = void>
-inline json matrix_json(const matrix_d& m) {
+template <class Tag = void>
+inline lazy_t<Tag, json> matrix_json(const lazy_t<Tag, matrix_d>& m) {
   return {{"rows", m.rows()}, {"cols", m.cols()}, {"values", std::vector<double>(m.data(), m.data() + m.size())}};
 }
-template <class = void>
-inline matrix_d matrix_from_json(const json& j) {
+template <class Tag = void>
+inline lazy_t<Tag, matrix_d> matrix_from_json(const lazy_t<Tag, json>& j) {
   constexpr std::string_view where = "split_fit::vq_pass";
   const auto rows = detail::get_field<index>(j, where, "rows"), cols = detail::get_field<index>(j, where, "cols");
   const auto values = detail::get_field<std::vector<double>>(j, where, "values");
@@ -231,8 +232,8 @@ inline matrix_d matrix_from_json(const json& j) {
 }
 }  // namespace parts
 
-template <class = void>
-inline json to_json(const vq_pass& p) {
+template <class Tag = void>
+inline lazy_t<Tag, json> to_json(const vq_pass& p) {
   json layers = json::array();
   for (const auto& cb : p.layers) layers.push_back(parts::matrix_json(cb));
   json out{{"stage", p.what == vq_pass::stage::sample ? "sample" : "lloyd"}, {"layers", std::move(layers)}};
@@ -240,8 +241,8 @@ inline json to_json(const vq_pass& p) {
   if (p.previous) out["previous"] = parts::matrix_json(*p.previous);
   return out;
 }
-template <class = void>
-inline vq_pass vq_pass_from_json(const json& j) {
+template <class Tag = void>
+inline vq_pass vq_pass_from_json(const lazy_t<Tag, json>& j) {
   constexpr std::string_view where = "split_fit::vq_pass";
   vq_pass p;
   p.what = detail::get_field<std::string>(j, where, "stage") == "lloyd" ? vq_pass::stage::lloyd : vq_pass::stage::sample;
@@ -250,8 +251,8 @@ inline vq_pass vq_pass_from_json(const json& j) {
   if (j.contains("previous")) p.previous = parts::matrix_from_json(j["previous"]);
   return p;
 }
-template <class = void>
-inline json to_json(const vq_part_stats& s) {
+template <class Tag = void>
+inline lazy_t<Tag, json> to_json(const vq_part_stats& s) {
   json sums = json::array(), far = json::array();
   for (const auto& e : s.lloyd.sums) sums.push_back(e.partials());
   for (const auto& f : s.lloyd.farthest) far.push_back(json::array({f.dist, f.index, f.row}));
@@ -261,15 +262,15 @@ inline json to_json(const vq_part_stats& s) {
           {"codes", s.lloyd.codes}, {"sums", std::move(sums)}, {"counts", s.lloyd.counts},
           {"farthest", std::move(far)}, {"changed", s.lloyd.changed}};
 }
-template <class = void>
-inline vq_part_stats vq_part_stats_from_json(const json& j) {
+template <class Tag = void>
+inline vq_part_stats vq_part_stats_from_json(const lazy_t<Tag, json>& j) {
   constexpr std::string_view where = "split_fit::vq_part_stats";
   vq_part_stats s;
   s.vectors = detail::get_field<std::uint64_t>(j, where, "vectors");
   s.dim = detail::get_field<index>(j, where, "dim");
   s.squares = detail::exact_sum::of_partials(detail::get_field<std::vector<double>>(j, where, "squares"));
   for (const auto& e : detail::get_field<json>(j, where, "sample"))
-    s.sample.emplace_back(e.at(0).get<std::uint64_t>(), e.at(1).get<std::vector<double>>());
+    s.sample.emplace_back(e.at(0).template get<std::uint64_t>(), e.at(1).template get<std::vector<double>>());
   const auto codes = detail::get_field<index>(j, where, "codes");
   if (codes > 0) {
     s.lloyd = detail::lloyd_stats(codes, s.dim);
@@ -279,7 +280,8 @@ inline vq_part_stats vq_part_stats_from_json(const json& j) {
     for (std::size_t c = 0; c < sums.size(); ++c) s.lloyd.sums[c] = detail::exact_sum::of_partials(sums[c]);
     s.lloyd.counts = detail::get_field<std::vector<std::uint64_t>>(j, where, "counts");
     for (const auto& f : detail::get_field<json>(j, where, "farthest"))
-      s.lloyd.farthest.push_back({f.at(0).get<double>(), f.at(1).get<std::uint64_t>(), f.at(2).get<std::vector<double>>()});
+      s.lloyd.farthest.push_back({f.at(0).template get<double>(), f.at(1).template get<std::uint64_t>(),
+                                  f.at(2).template get<std::vector<double>>()});
     std::make_heap(s.lloyd.farthest.begin(), s.lloyd.farthest.end(), [](const auto& a, const auto& b) {
       return a.dist > b.dist || (a.dist == b.dist && a.index < b.index);
     });

@@ -21,8 +21,8 @@ enum class smoothness_metric {
 namespace detail {
 
 /// Refuses empty or non-finite trajectories, naming the position of the first bad value.
-template <class = void>
-inline void check_trajectory(const Eigen::Ref<const matrix_d>& x, std::string_view where, index min_rows) {
+template <class Tag = void>
+inline void check_trajectory(const Eigen::Ref<const lazy_t<Tag, matrix_d>>& x, std::string_view where, index min_rows) {
   if (x.rows() < min_rows)
     raise<invalid_input>(where, ": the trajectory has N = ", x.rows(), " steps, needs N >= ", min_rows,
                          " (the mean runs over N - ", min_rows - 1, " differences)");
@@ -35,8 +35,8 @@ inline void check_trajectory(const Eigen::Ref<const matrix_d>& x, std::string_vi
 }
 
 /// Mean over t of ‖Δ^order a_t‖₁, with the binomial stencils of eqs. 2 and 3 written out (no temporaries).
-template <class = void>
-inline double mean_l1_difference(const Eigen::Ref<const matrix_d>& x, int order, std::string_view where) {
+template <class Tag = void>
+inline double mean_l1_difference(const Eigen::Ref<const lazy_t<Tag, matrix_d>>& x, int order, std::string_view where) {
   check_trajectory(x, where, order + 1);
   double total = 0.0;
   for (index t = order; t < x.rows(); ++t) {
@@ -57,8 +57,8 @@ inline double mean_l1_difference(const Eigen::Ref<const matrix_d>& x, int order,
 /// @returns           ≥ 0; 0 for piecewise-linear motion at constant velocity
 /// @throws invalid_input  if N < 3 (naming N), D = 0, or a value is NaN/Inf (naming its position)
 /// @see Stable-FAST, eq. 2, after Valle et al. 2025
-template <class = void>
-[[nodiscard]] inline double a_vi(const Eigen::Ref<const matrix_d>& trajectory) {
+template <class Tag = void>
+[[nodiscard]] inline double a_vi(const Eigen::Ref<const lazy_t<Tag, matrix_d>>& trajectory) {
   return detail::mean_l1_difference(trajectory, 2, "acttok::a_vi");
 }
 
@@ -67,15 +67,16 @@ template <class = void>
 /// @param trajectory  N×D, one row per timestep
 /// @throws invalid_input  if N < 4 (naming N), D = 0, or a value is NaN/Inf
 /// @see Stable-FAST, eq. 3
-template <class = void>
-[[nodiscard]] inline double a_ai(const Eigen::Ref<const matrix_d>& trajectory) {
+template <class Tag = void>
+[[nodiscard]] inline double a_ai(const Eigen::Ref<const lazy_t<Tag, matrix_d>>& trajectory) {
   return detail::mean_l1_difference(trajectory, 3, "acttok::a_ai");
 }
 
 /// A-VI or A-AI of one trajectory, by `metric`.
 /// @throws invalid_input  as a_vi / a_ai
-template <class = void>
-[[nodiscard]] inline double smoothness(const Eigen::Ref<const matrix_d>& trajectory, smoothness_metric metric) {
+template <class Tag = void>
+[[nodiscard]] inline double smoothness(const Eigen::Ref<const lazy_t<Tag, matrix_d>>& trajectory,
+                                       smoothness_metric metric) {
   return metric == smoothness_metric::a_vi ? a_vi(trajectory) : a_ai(trajectory);
 }
 
@@ -84,8 +85,8 @@ template <class = void>
 /// @param demonstrations  the expert trajectories of one task, each N_i×D
 /// @throws invalid_input  if there are no demonstrations, or one is too short / non-finite (naming its index)
 /// @see Stable-FAST, eq. 4
-template <class = void>
-[[nodiscard]] inline double task_complexity(std::span<const matrix_d> demonstrations,
+template <class Tag = void>
+[[nodiscard]] inline double task_complexity(std::span<const lazy_t<Tag, matrix_d>> demonstrations,
                                             smoothness_metric metric = smoothness_metric::a_vi) {
   if (demonstrations.empty()) detail::raise<invalid_input>("acttok::task_complexity: no demonstrations given");
   double total = 0.0;
@@ -106,8 +107,8 @@ template <class = void>
 /// @throws invalid_input  if there are no rollouts, one is too short or non-finite, or expert_complexity is not
 ///                        finite and ≥ 0
 /// @see Stable-FAST, eq. 5
-template <class = void>
-[[nodiscard]] inline double instability(std::span<const matrix_d> rollouts, double expert_complexity,
+template <class Tag = void>
+[[nodiscard]] inline double instability(std::span<const lazy_t<Tag, matrix_d>> rollouts, double expert_complexity,
                                         smoothness_metric metric = smoothness_metric::a_vi) {
   if (!std::isfinite(expert_complexity) || expert_complexity < 0.0)
     detail::raise<invalid_input>("acttok::instability: expert_complexity is ", expert_complexity,
@@ -118,8 +119,9 @@ template <class = void>
 
 /// Instability of `rollouts` against the expert `demonstrations` of the same task (eq. 5 with eq. 4 inline).
 /// @throws invalid_input  as task_complexity, for either set
-template <class = void>
-[[nodiscard]] inline double instability(std::span<const matrix_d> rollouts, std::span<const matrix_d> demonstrations,
+template <class Tag = void>
+[[nodiscard]] inline double instability(std::span<const lazy_t<Tag, matrix_d>> rollouts,
+                                        std::span<const lazy_t<Tag, matrix_d>> demonstrations,
                                         smoothness_metric metric = smoothness_metric::a_vi) {
   return instability(rollouts, task_complexity(demonstrations, metric), metric);
 }

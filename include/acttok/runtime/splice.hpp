@@ -40,8 +40,8 @@ concept SplicePolicy = std::copy_constructible<P> && requires(P p, const splice_
 
 namespace detail {
 /// Linear crossfade over the first w rows: row k is (1 − α) old + α new with α = (k + 1)/(w + 1).
-template <class = void>
-inline void crossfade(matrix_d& plan, const matrix_d& old_plan, index w) {
+template <class Tag = void>
+inline void crossfade(lazy_t<Tag, matrix_d>& plan, const lazy_t<Tag, matrix_d>& old_plan, index w) {
   const index rows = std::min({w, plan.rows(), old_plan.rows()});
   for (index k = 0; k < rows; ++k) {
     const double a = static_cast<double>(k + 1) / static_cast<double>(w + 1);
@@ -50,33 +50,41 @@ inline void crossfade(matrix_d& plan, const matrix_d& old_plan, index w) {
 }
 }  // namespace detail
 
+namespace policy {
 /// The naive splice: the new chunk's rows d .. n−1 replace the plan; the jump at the splice is whatever the two
 /// chunks disagree by.
+template <class Tag = void>
 struct replace_splice {
   static constexpr std::string_view name = "naive";
-  [[nodiscard]] matrix_d splice(const splice_input& in) const {
+  [[nodiscard]] matrix_d splice(const lazy_t<Tag, splice_input>& in) const {
     return in.chunk.bottomRows(in.chunk.rows() - in.frozen.rows());
   }
 };
 
 /// The naive splice, then a linear crossfade from the old plan over `window` ticks.
+template <class Tag = void>
 struct blend_splice {
   static constexpr std::string_view name = "blend";
   index window = 3;
-  [[nodiscard]] matrix_d splice(const splice_input& in) const {
-    matrix_d plan = in.chunk.bottomRows(in.chunk.rows() - in.frozen.rows());
+  [[nodiscard]] matrix_d splice(const lazy_t<Tag, splice_input>& in) const {
+    lazy_t<Tag, matrix_d> plan = in.chunk.bottomRows(in.chunk.rows() - in.frozen.rows());
     detail::crossfade(plan, in.old_plan, window);
     return plan;
   }
 };
+}  // namespace policy
+using replace_splice = policy::replace_splice<>;
+using blend_splice = policy::blend_splice<>;
 
 namespace policy {
 /// Real-time chunking for codes: the new chunk is projected onto "its first d actions are the executed ones"
 /// (prefix_projection, least weighted change in the transform's coefficients), so it continues from the frozen
 /// prefix; then rows d .. n−1 become the plan, optionally crossfaded from the old plan over `blend_window` ticks.
 /// Projections are built per (chunk length, d) and kept, so Stable-FAST's variable lengths cost one build each.
-template <class = void>
+template <class Tag = void>
 class projection_splice {
+  using matrix_d = lazy_t<Tag, acttok::matrix_d>;  // the bodies' Eigen work is compiled where a splice is used
+
  public:
   static constexpr std::string_view name = "projection";
 
@@ -98,7 +106,7 @@ class projection_splice {
         blend_window);
   }
 
-  [[nodiscard]] matrix_d splice(const splice_input& in) {
+  [[nodiscard]] matrix_d splice(const lazy_t<Tag, splice_input>& in) {
     const index n = in.chunk.rows(), d = in.frozen.rows();
     matrix_d plan = in.chunk.bottomRows(n - d);
     if (d > 0) {
@@ -147,8 +155,10 @@ namespace policy {
 /// ACT's temporal ensembling (Zhao et al. 2023): every tick's action is the weighted mean of all predictions made
 /// for it, weight exp(−m·i) for the i-th prediction (i = 0 the oldest), so older predictions count more. The frozen
 /// prefix is not used (those ticks are past). m = 0 is the plain mean.
-template <class = void>
+template <class Tag = void>
 class temporal_ensemble_splice {
+  using matrix_d = lazy_t<Tag, acttok::matrix_d>;
+
  public:
   static constexpr std::string_view name = "ensemble";
   explicit temporal_ensemble_splice(double m = 0.1) : m_(m) {
@@ -156,7 +166,7 @@ class temporal_ensemble_splice {
       detail::raise<invalid_input>("temporal_ensemble_splice: m is ", m, ", expected a finite value >= 0");
   }
 
-  [[nodiscard]] matrix_d splice(const splice_input& in) {
+  [[nodiscard]] matrix_d splice(const lazy_t<Tag, splice_input>& in) {
     // Drop the ticks already executed; entries_[k] is for tick base_ + k.
     while (!entries_.empty() && base_ < in.now) {
       entries_.pop_front();
@@ -189,10 +199,5 @@ class temporal_ensemble_splice {
 };
 }  // namespace policy
 using temporal_ensemble_splice = policy::temporal_ensemble_splice<>;
-
-static_assert(SplicePolicy<replace_splice>);
-static_assert(SplicePolicy<blend_splice>);
-static_assert(SplicePolicy<projection_splice>);
-static_assert(SplicePolicy<temporal_ensemble_splice>);
 
 }  // namespace acttok

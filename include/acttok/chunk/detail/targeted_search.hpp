@@ -24,8 +24,8 @@ namespace acttok::detail {
 
 /// Checks that an episode handed to the chunker is non-empty and finite (the tokenizer checks raw data, but the
 /// chunker is public on its own). `which` names the episode within a dataset.
-template <class = void>
-inline void check_targeted_episode(const Eigen::Ref<const matrix_d>& episode, const char* where,
+template <class Tag = void>
+inline void check_targeted_episode(const Eigen::Ref<const lazy_t<Tag, matrix_d>>& episode, const char* where,
                                    std::optional<std::size_t> which = std::nullopt) {
   const std::string name = which ? concat("episode ", *which) : std::string("episode");
   if (episode.rows() < 1 || episode.cols() < 1)

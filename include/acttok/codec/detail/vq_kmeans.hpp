@@ -183,8 +183,8 @@ using lloyd_stats = lazy::lloyd_stats<>;
 
 /// The Lloyd update: each code becomes the mean of its residuals (the exact sum rounded once, divided by the
 /// count); an empty code takes the farthest residual not yet taken, unless that one already sits on its code.
-template <class = void>
-inline matrix_d lloyd_update(const matrix_d& codebook, const lloyd_stats& s) {
+template <class Tag = void>
+inline lazy_t<Tag, matrix_d> lloyd_update(const lazy_t<Tag, matrix_d>& codebook, const lloyd_stats& s) {
   matrix_d out = codebook;
   const auto far = s.sorted_farthest();
   std::size_t next = 0;

@@ -40,8 +40,8 @@ namespace detail {
 
 using ordered_json = nlohmann::ordered_json;
 
-template <class = void>
-[[nodiscard]] inline json parse(std::string_view text, std::string_view where, const limits& lim) {
+template <class Tag = void>
+[[nodiscard]] inline lazy_t<Tag, json> parse(std::string_view text, std::string_view where, const limits& lim) {
   try {
     return acttok::detail::parse_json(text, where, lim.json_depth);
   } catch (const json::exception& e) {
@@ -61,8 +61,8 @@ template <class = void>
 }
 
 // `object[field]` if present and not null.
-template <class = void>
-[[nodiscard]] inline const json* field(const json& object, std::string_view name) {
+template <class Tag = void>
+[[nodiscard]] inline const lazy_t<Tag, json>* field(const lazy_t<Tag, json>& object, std::string_view name) {
   const auto it = object.find(name);
   return it == object.end() || it->is_null() ? nullptr : &*it;
 }
@@ -77,16 +77,18 @@ inline void require_value(const lazy_t<Tag, json>& object, std::string_view wher
                                         " (or null) is supported: ", why);
 }
 
-template <class = void>
-inline void require_null(const json& object, std::string_view where, std::string_view name, std::string_view why) {
+template <class Tag = void>
+inline void require_null(const lazy_t<Tag, json>& object, std::string_view where, std::string_view name,
+                         std::string_view why) {
   const json* f = field(object, name);
   if (f != nullptr)
     acttok::detail::raise<format_error>(where, ".", name, " is ", f->dump(), ", but only null is supported: ", why);
 }
 
 // A ByteLevel component (pre_tokenizer, decoder, post_processor) with its type checked.
-template <class = void>
-inline const json& byte_level_section(const json& root, std::string_view where, std::string_view name) {
+template <class Tag = void>
+inline const lazy_t<Tag, json>& byte_level_section(const lazy_t<Tag, json>& root, std::string_view where,
+                                                   std::string_view name) {
   const json* s = field(root, name);
   if (s == nullptr || !s->is_object())
     acttok::detail::raise<format_error>(where, ".", name, " is ", s == nullptr ? "null" : s->type_name(),
@@ -98,8 +100,9 @@ inline const json& byte_level_section(const json& root, std::string_view where, 
   return *s;
 }
 
-template <class = void>
-[[nodiscard]] inline std::optional<index> optional_dim(const json& j, std::string_view where, std::string_view name) {
+template <class Tag = void>
+[[nodiscard]] inline std::optional<index> optional_dim(const lazy_t<Tag, json>& j, std::string_view where,
+                                                       std::string_view name) {
   const json* f = field(j, name);
   if (f == nullptr) return std::nullopt;
   if (!f->is_number_integer() || f->get<std::int64_t>() < 0)
@@ -120,7 +123,7 @@ template <class = void>
 /// @param clean_up   transformers' clean_up_tokenization_spaces (from tokenizer_config.json)
 /// @param lim        bounds the nesting (json_depth) and the largest id (vocab_size: the codec allocates by it)
 /// @throws format_error naming the field for anything malformed or unsupported
-template <class = void>
+template <class Tag = void>
 [[nodiscard]] inline hf_bpe parse_tokenizer_json(std::string_view text, symbol min_token = 0, bool clean_up = false,
                                                  std::string_view where = "tokenizer.json", const limits& lim = {}) {
   const json root = detail::parse(text, where, lim);
@@ -186,14 +189,14 @@ template <class = void>
       const json& m = (*merges_j)[i];
       if (m.is_string()) {
         // Legacy "a b": exactly one space (tokenizers serialization.rs splits on ' ' and wants two parts).
-        const auto s = m.get<std::string>();
+        const auto s = m.template get<std::string>();
         const auto sp = s.find(' ');
         if (sp == std::string::npos || s.find(' ', sp + 1) != std::string::npos)
           acttok::detail::raise<format_error>(mw, ".merges[", i, "] is ", m.dump(),
                                               ", expected \"left right\" with exactly one space");
         merges.emplace_back(s.substr(0, sp), s.substr(sp + 1));
       } else if (m.is_array() && m.size() == 2 && m[0].is_string() && m[1].is_string()) {
-        merges.emplace_back(m[0].get<std::string>(), m[1].get<std::string>());
+        merges.emplace_back(m[0].template get<std::string>(), m[1].template get<std::string>());
       } else {
         acttok::detail::raise<format_error>(mw, ".merges[", i, "] is ", m.dump(),
                                             ", expected \"left right\" or [\"left\", \"right\"]");
@@ -258,7 +261,7 @@ inline void write_tokenizer_json(const hf_bpe& codec, const std::filesystem::pat
 /// Parses processor_config.json: scale (number > 0), vocab_size (integer >= 1), min_token (int32), time_horizon and
 /// action_dim (null or integer >= 0; 0 means unset), processor_class "UniversalActionProcessor" when present.
 /// @throws format_error naming the field
-template <class = void>
+template <class Tag = void>
 [[nodiscard]] inline hf_fast_config parse_processor_config(std::string_view text,
                                                            std::string_view where = "processor_config.json",
                                                            const limits& lim = {}) {
@@ -323,7 +326,7 @@ inline void write_processor_config(const hf_fast_config& c, const std::filesyste
 /// Parses tokenizer_config.json and returns clean_up_tokenization_spaces (false when absent: fit() writes false and
 /// recent transformers default to false; a file from an older transformers that relied on its True default must
 /// say so explicitly). @throws format_error naming the field
-template <class = void>
+template <class Tag = void>
 [[nodiscard]] inline bool parse_tokenizer_config(std::string_view text,
                                                  std::string_view where = "tokenizer_config.json",
                                                  const limits& lim = {}) {

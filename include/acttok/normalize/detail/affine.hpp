@@ -14,8 +14,9 @@
 namespace acttok::detail {
 
 /// Reads a JSON array of doubles of length `n` (or any length when n < 0).
-template <class = void>
-inline std::vector<double> get_vector(const json& j, std::string_view where, std::string_view field, index n) {
+template <class Tag = void>
+inline std::vector<double> get_vector(const lazy_t<Tag, json>& j, std::string_view where, std::string_view field,
+                                      index n) {
   auto v = get_field<std::vector<double>>(j, where, field);
   if (n >= 0 && static_cast<index>(v.size()) != n)
     raise<format_error>(where, ": field '", field, "' has ", v.size(), " entries, expected ", n);
@@ -50,10 +51,10 @@ matrix<S> affine_forward(const Eigen::Ref<const matrix<S>>& x, const std::vector
 }
 
 /// x = y * scale + shift per column (double).
-template <class = void>
-inline matrix_d affine_inverse(const Eigen::Ref<const matrix_d>& y, const std::vector<double>& shift,
+template <class Tag = void>
+inline matrix_d affine_inverse(const Eigen::Ref<const lazy_t<Tag, matrix_d>>& y, const std::vector<double>& shift,
                                const std::vector<double>& scale) {
-  matrix_d x(y.rows(), y.cols());
+  lazy_t<Tag, matrix_d> x(y.rows(), y.cols());
   for (index c = 0; c < y.cols(); ++c)
     x.col(c) = y.col(c).array() * scale[static_cast<std::size_t>(c)] + shift[static_cast<std::size_t>(c)];
   return x;

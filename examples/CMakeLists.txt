@@ -17,8 +17,8 @@ set_target_properties(acttok_tool PROPERTIES OUTPUT_NAME acttok)
 target_link_libraries(acttok_tool PRIVATE acttok::acttok acttok_registry_instance CLI11::CLI11 HDF5::HDF5)
 target_compile_definitions(acttok_tool PRIVATE ACTTOK_WITH_HDF5)
 acttok_project_target(acttok_tool)
-# Every translation unit that includes any_tokenizer.hpp instantiates all paradigms (minutes of compile time each);
-# compiling those files as one unit does that work once. The other sources compile on their own.
+# The sources that run paradigms by name share the heaviest headers (any_tokenizer, the comparison engine);
+# compiling them as one unit parses those once. The other sources compile on their own.
 set_target_properties(acttok_tool PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
 set_source_files_properties(acttok/common.cpp acttok/compare.cpp acttok/commands.cpp
                             PROPERTIES UNITY_GROUP any_tokenizer)
